@@ -1,0 +1,4 @@
+"""drivers package."""
+from .errors import BusError
+
+__all__ = ["BusError"]

@@ -1,0 +1,61 @@
+"""`marionette`: one typer sub-app or command per verb group, every error one line on stderr with exit status 2.
+
+Each module in :mod:`marionette.commands` exposes ``register(app)``; the list below is the whole CLI.
+"""
+from __future__ import annotations
+
+import importlib
+import os
+import sys
+
+import click
+import typer
+
+from drivers import BusError
+from retarget import RetargetError
+from rig import RigError
+from viewer import ViewerError
+
+USER_ERRORS = (RigError, BusError, RetargetError, ViewerError)
+COMMAND_MODULES = ("rig", "serial", "ik", "walk", "view", "demo")
+
+app = typer.Typer(name="marionette", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
+                  help="Hardware puppeteering and robot retargeting on simulated or real servo buses.")
+
+for _name in COMMAND_MODULES:
+    try:
+        _mod = importlib.import_module(f"marionette.commands.{_name}")
+    except ModuleNotFoundError as _e:  # a command group still being built must not take the others down
+        if _e.name != f"marionette.commands.{_name}":
+            raise
+        continue
+    _mod.register(app)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the CLI; returns the exit status (0 ok, 2 for any error, 130 interrupted)."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except click.exceptions.Exit as e:
+        return e.exit_code
+    except (click.exceptions.Abort, KeyboardInterrupt):
+        print("marionette: interrupted", file=sys.stderr)
+        return 130
+    except click.ClickException as e:
+        print(f"marionette: {e.format_message()}", file=sys.stderr)
+        return 2
+    except USER_ERRORS as e:
+        print(f"marionette: {e}", file=sys.stderr)
+        return 2
+    except Exception as e:  # a traceback is a bug; show it on request, never by default
+        if os.environ.get("MARIONETTE_DEBUG"):
+            raise
+        kind = "" if isinstance(e, OSError) else f"internal error: {type(e).__name__}: "
+        print(f"marionette: {kind}{e} (MARIONETTE_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return 2
+    return 0
+
+
+def run() -> None:
+    """Console-script entry point."""
+    sys.exit(main())

@@ -1,0 +1,4 @@
+"""retarget package."""
+from .errors import RetargetError
+
+__all__ = ["RetargetError"]

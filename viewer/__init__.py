@@ -1,0 +1,4 @@
+"""viewer package."""
+from .errors import ViewerError
+
+__all__ = ["ViewerError"]
