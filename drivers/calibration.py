@@ -1,0 +1,300 @@
+"""Per-actuator calibration: zero, direction and range in servo ticks <-> joint angles in radians.
+
+One :class:`JointCalibration` per actuator, all in the servo's *reading* ticks (Present_Position after the
+servo's own Homing_Offset has been applied):
+
+- ``zero``: the reading at joint angle 0 rad;
+- ``direction``: +1 if the joint angle grows with the reading, -1 if it shrinks ("joints inverted after
+  calibration" is a wrong sign here, so it is stored, never guessed at run time);
+- ``range_min``/``range_max``: the travel. On a servo whose readings wrap (``wraps_at`` = 4096 for X series and
+  STS in position mode) the travel runs *upward* from ``range_min`` to ``range_max`` modulo ``wraps_at``, so
+  ``range_min > range_max`` means the travel crosses the 0/4095 seam. Conversions unwrap about the middle of
+  the arc the joint never visits, so they are continuous over the whole travel either way; :func:`centre_seam`
+  moves the seam out of the travel in hardware (through Homing_Offset) so goals never have to cross it.
+  ``wraps_at = 0`` means readings never wrap (extended/multi-turn mode, or servos with a dead band such as AX-12
+  and SCS0009): ticks are then linear in the angle.
+- ``homing_offset``: the value that belongs in the servo's Homing_Offset register (so a swapped servo can be
+  brought back to the same readings), ``ticks_per_rev``: encoder ticks per full turn (4096, or 1228.8 for
+  1024 ticks over 300 degrees).
+
+The profile keeps these in ``[calibration.<actuator>]`` tables (see :func:`read_calibration`,
+:func:`write_calibration`); LeRobot's calibration JSON converts both ways (:func:`to_lerobot`, :func:`from_lerobot`).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import re
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+import tomlkit
+
+from .errors import BusError
+
+TAU = 2.0 * math.pi
+
+
+class CalibrationError(BusError):
+    """A calibration table or capture is unusable; the message names the file, line and actuator."""
+
+
+@dataclass(frozen=True)
+class JointCalibration:
+    zero: int
+    direction: int = 1
+    range_min: int = 0
+    range_max: int = 4095
+    homing_offset: int = 0
+    ticks_per_rev: float = 4096.0
+    wraps_at: int = 4096
+
+    def __post_init__(self):
+        if self.direction not in (1, -1):
+            raise CalibrationError(f"direction must be 1 or -1, got {self.direction!r}")
+        if not self.ticks_per_rev > 0:
+            raise CalibrationError(f"ticks_per_rev must be positive, got {self.ticks_per_rev!r}")
+        if self.wraps_at < 0:
+            raise CalibrationError(f"wraps_at must be 0 (never wraps) or the tick count of a turn, got {self.wraps_at}")
+        if self.wraps_at:
+            for key in ("zero", "range_min", "range_max"):
+                v = getattr(self, key)
+                if not 0 <= v < self.wraps_at:
+                    raise CalibrationError(f"{key} = {v} is outside 0..{self.wraps_at - 1} of a wrapping servo")
+        elif self.range_min > self.range_max:
+            raise CalibrationError(f"range_min {self.range_min} is above range_max {self.range_max}")
+
+    @property
+    def span(self) -> int:
+        """Ticks covered by the travel."""
+        if self.wraps_at:
+            return (self.range_max - self.range_min) % self.wraps_at
+        return self.range_max - self.range_min
+
+    @property
+    def crosses_seam(self) -> bool:
+        """True when the travel passes through the 0/``wraps_at`` seam of the readings (goals would wrap)."""
+        return bool(self.wraps_at) and self.range_min > self.range_max
+
+    @property
+    def seam(self) -> float:
+        """Reading at the middle of the arc the joint never visits; conversions unwrap about it."""
+        if not self.wraps_at:
+            return 0.0
+        gap = self.wraps_at - self.span
+        return (self.range_max + gap / 2.0) % self.wraps_at
+
+    def angles(self) -> tuple[float, float]:
+        """(lower, upper) joint angles of the calibrated travel, rad."""
+        a = CalibrationTable([self]).to_radians(np.array([self.range_min, self.range_max]).reshape(2, 1))[:, 0]
+        return float(min(a)), float(max(a))
+
+
+class CalibrationTable:
+    """The calibrations of A actuators as arrays, for batch conversion of (..., A) ticks <-> radians."""
+
+    def __init__(self, cals: Sequence[JointCalibration]):
+        self.cals = list(cals)
+        self.zero = np.array([c.zero for c in cals], dtype=np.float64)
+        self.direction = np.array([c.direction for c in cals], dtype=np.float64)
+        self.ticks_per_rad = np.array([c.ticks_per_rev / TAU for c in cals], dtype=np.float64)
+        mod = np.array([c.wraps_at for c in cals], dtype=np.float64)
+        self.wraps = mod > 0
+        # A non-wrapping servo gets modulus inf and seam 0, so the one formula below is linear for it.
+        self.modulus = np.where(self.wraps, mod, np.inf)
+        self.seam = np.array([c.seam for c in cals], dtype=np.float64)
+        self._u0 = self._unwrap(self.zero)
+
+    def _unwrap(self, ticks):
+        d = np.asarray(ticks, dtype=np.float64) - self.seam
+        return np.where(self.wraps, np.mod(d, np.where(self.wraps, self.modulus, 1.0)), d)
+
+    def to_radians(self, ticks) -> np.ndarray:
+        """(..., A) readings in ticks -> (..., A) joint angles in rad."""
+        return self.direction * (self._unwrap(ticks) - self._u0) / self.ticks_per_rad
+
+    def to_ticks(self, radians) -> np.ndarray:
+        """(..., A) joint angles in rad -> (..., A) int64 goal ticks (wrapped into 0..wraps_at-1 where it wraps)."""
+        u = self._u0 + self.direction * np.asarray(radians, dtype=np.float64) * self.ticks_per_rad
+        t = np.rint(u + self.seam)
+        return np.where(self.wraps, np.mod(t, np.where(self.wraps, self.modulus, 1.0)), t).astype(np.int64)
+
+    def limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A,) lower and upper joint angles of the calibrated travels, rad."""
+        lo, hi = np.array([c.angles() for c in self.cals]).reshape(-1, 2).T
+        return lo, hi
+
+
+def capture_range(samples, wraps_at: int = 4096) -> tuple[np.ndarray, np.ndarray]:
+    """Travel of each joint from readings taken while a person swept it.
+
+    samples: (T, A) ticks in time order (consecutive samples of one joint must be less than half a turn apart).
+    Returns (range_min, range_max), each (A,) int64, in the convention of :class:`JointCalibration`.
+    """
+    s = np.asarray(samples, dtype=np.float64)
+    if s.ndim != 2 or s.shape[0] == 0:
+        raise CalibrationError(f"range capture needs (T, A) samples, got shape {s.shape}")
+    if not wraps_at:
+        return s.min(0).astype(np.int64), s.max(0).astype(np.int64)
+    u = np.unwrap(s, axis=0, period=wraps_at)
+    lo, hi = u.min(0), u.max(0)
+    over = np.nonzero(hi - lo >= wraps_at - 1)[0]
+    if over.size:
+        raise CalibrationError(f"joint(s) {', '.join(map(str, over))} turned a full revolution or more during range "
+                               "capture; use extended (multi-turn) mode with wraps_at = 0 for them")
+    return np.mod(lo, wraps_at).astype(np.int64), np.mod(hi, wraps_at).astype(np.int64)
+
+
+def centre_seam(cal: JointCalibration, offset_sign: int = 1) -> JointCalibration:
+    """Put the middle of the travel at half a turn, moving the 0/4095 seam out of the joint's travel.
+
+    ``cal`` is in readings taken with Homing_Offset = ``cal.homing_offset``. The servo computes
+    reading = actual + offset_sign * Homing_Offset (Dynamixel X: +1; Feetech STS: -1). Returns the calibration
+    in the new readings, with the Homing_Offset value to write to the servo. Non-wrapping servos come back as is.
+    """
+    if not cal.wraps_at:
+        return cal
+    n = cal.wraps_at
+    centre = (cal.range_min + cal.span / 2.0) % n
+    shift = int(round(n / 2 - centre))
+    shift = (shift + n // 2) % n - n // 2  # the shorter way round keeps the offset inside the register's range
+    return replace(cal, zero=(cal.zero + shift) % n, range_min=(cal.range_min + shift) % n,
+                   range_max=(cal.range_max + shift) % n, homing_offset=cal.homing_offset + offset_sign * shift)
+
+
+# ---- the profile's [calibration.<actuator>] tables ----------------------------------------------------------------
+
+_FIELDS = ("zero", "direction", "range_min", "range_max", "homing_offset", "ticks_per_rev", "wraps_at")
+
+
+def _line_of(text: str, name: str, key: str | None = None) -> int | None:
+    m = re.search(r"^[ \t]*\[\s*calibration\s*\.\s*\"?" + re.escape(name) + r"\"?\s*\]", text, re.MULTILINE)
+    if not m:
+        return None
+    line = text.count("\n", 0, m.start()) + 1
+    if key:
+        k = re.compile(r"^[ \t]*" + re.escape(key) + r"\s*=", re.MULTILINE).search(text, m.end())
+        nxt = re.compile(r"^[ \t]*\[", re.MULTILINE).search(text, m.end())
+        if k and (not nxt or k.start() < nxt.start()):
+            line = text.count("\n", 0, k.start()) + 1
+    return line
+
+
+def _where(path, line) -> str:
+    return f"{path}:{line}: " if line else f"{path}: "
+
+
+def read_calibration(path: str | os.PathLike) -> dict[str, JointCalibration]:
+    """The ``[calibration.<actuator>]`` tables of a profile (empty if it has none)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise CalibrationError(f"{path}: cannot read profile: {e.strerror}") from None
+    try:
+        doc = tomlkit.parse(text)
+    except tomlkit.exceptions.ParseError as e:
+        raise CalibrationError(f"{path}:{e.line}: not valid TOML: {e}") from None
+    out = {}
+    for name, table in doc.get("calibration", {}).items():
+        if not isinstance(table, Mapping):
+            raise CalibrationError(f"{_where(path, _line_of(text, name))}calibration.{name} must be a table")
+        unknown = set(table) - set(_FIELDS)
+        if unknown:
+            key = sorted(unknown)[0]
+            raise CalibrationError(f"{_where(path, _line_of(text, name, key))}calibration.{name}: unknown key {key!r} "
+                                   f"(known: {', '.join(_FIELDS)})")
+        if "zero" not in table:
+            raise CalibrationError(f"{_where(path, _line_of(text, name))}calibration.{name} needs 'zero'")
+        kw = {}
+        for key in _FIELDS:
+            if key in table:
+                v = table[key]
+                want = float if key == "ticks_per_rev" else int
+                if isinstance(v, bool) or not isinstance(v, (int, float)) or (want is int and v != int(v)):
+                    raise CalibrationError(f"{_where(path, _line_of(text, name, key))}calibration.{name}.{key} must be "
+                                           f"{'a number' if want is float else 'an integer'}, got {v!r}")
+                kw[key] = want(v)
+        try:
+            out[name] = JointCalibration(**kw)
+        except CalibrationError as e:
+            raise CalibrationError(f"{_where(path, _line_of(text, name))}calibration.{name}: {e}") from None
+    return out
+
+
+def write_calibration(path: str | os.PathLike, cals: Mapping[str, JointCalibration]) -> None:
+    """Set ``[calibration.<actuator>]`` for each entry of ``cals`` in the profile, keeping every other line and comment."""
+    path = Path(path)
+    text = path.read_text()
+    doc = tomlkit.parse(text)
+    if "calibration" not in doc:
+        doc.add(tomlkit.nl())
+        doc.add(tomlkit.comment("Written by `marionette calibrate`: servo readings in ticks, see drivers/calibration.py."))
+        doc.add("calibration", tomlkit.table(is_super_table=True))
+    section = doc["calibration"]
+    for name, c in cals.items():
+        t = tomlkit.table()
+        for key in _FIELDS:
+            v = getattr(c, key)
+            t.add(key, float(v) if key == "ticks_per_rev" else int(v))
+        section[name] = t
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(tomlkit.dumps(doc))
+    os.replace(tmp, path)  # a crash mid-write must not leave half a profile
+
+
+# ---- LeRobot's calibration JSON ----------------------------------------------------------------------------------
+
+def to_lerobot(cals: Mapping[str, JointCalibration], ids: Mapping[str, int]) -> dict:
+    """LeRobot's ``{motor: {"id", "drive_mode", "homing_offset", "range_min", "range_max"}}`` (raw ticks).
+
+    LeRobot has no zero field: it takes the middle of the range as 0 degrees, so a zero elsewhere does not survive
+    a round trip through LeRobot (everything else does).
+    """
+    return {name: {"id": int(ids[name]), "drive_mode": 1 if c.direction < 0 else 0, "homing_offset": int(c.homing_offset),
+                   "range_min": int(c.range_min), "range_max": int(c.range_max)} for name, c in cals.items()}
+
+
+def from_lerobot(data: Mapping, source: str = "LeRobot calibration") -> tuple[dict[str, JointCalibration], dict[str, int]]:
+    """Inverse of :func:`to_lerobot`: (calibrations with zero at mid-range, ids)."""
+    cals, ids = {}, {}
+    if not isinstance(data, Mapping):
+        raise CalibrationError(f"{source}: expected an object of motors, got {type(data).__name__}")
+    for name, m in data.items():
+        try:
+            lo, hi = int(m["range_min"]), int(m["range_max"])
+            ids[name] = int(m["id"])
+            n = 4096
+            wraps = n if 0 <= lo < n and 0 <= hi < n else 0
+            mid = (lo + ((hi - lo) % n) // 2) % n if wraps else (lo + hi) // 2
+            cals[name] = JointCalibration(zero=int(mid), direction=-1 if int(m.get("drive_mode", 0)) else 1,
+                                          range_min=lo, range_max=hi, homing_offset=int(m.get("homing_offset", 0)),
+                                          wraps_at=wraps)
+        except KeyError as e:
+            raise CalibrationError(f"{source}: motor {name!r} lacks {e.args[0]!r}") from None
+        except (TypeError, ValueError) as e:
+            raise CalibrationError(f"{source}: motor {name!r}: {e}") from None
+    return cals, ids
+
+
+def read_lerobot_json(path: str | os.PathLike) -> tuple[dict[str, JointCalibration], dict[str, int]]:
+    path = Path(path)
+    try:
+        data = json.loads(path.read_text())
+    except OSError as e:
+        raise CalibrationError(f"{path}: cannot read: {e.strerror}") from None
+    except json.JSONDecodeError as e:
+        raise CalibrationError(f"{path}:{e.lineno}: not valid JSON: {e.msg}") from None
+    return from_lerobot(data, str(path))
+
+
+def write_lerobot_json(path: str | os.PathLike, cals: Mapping[str, JointCalibration], ids: Mapping[str, int]) -> None:
+    Path(path).write_text(json.dumps(to_lerobot(cals, ids), indent=4) + "\n")
+
+
+def table_for(names: Iterable[str], cals: Mapping[str, JointCalibration], default: JointCalibration) -> CalibrationTable:
+    """A batch table in the order of ``names``; actuators without calibration get ``default``."""
+    return CalibrationTable([cals.get(n, default) for n in names])
