@@ -1,0 +1,354 @@
+"""Servo models as data: one control table per family, and a registry of models by the name users know.
+
+Adding a servo model is adding a :class:`Model` row (and, for a new family, a table), not a branch in code.
+Each register is ``Reg(addr, size, access, default)``; ``access`` is ``"R"`` (read-only) or ``"RW"``.
+Everything below ``Model.eeprom_end`` is EEPROM (persists across power cycles; Dynamixel refuses writes to it with
+torque on, Feetech keeps them only while Lock is 0); everything from it on is RAM (reset at power-on).
+
+Units are SI per raw count (``Model.units``): ``position`` rad/tick, ``velocity`` (rad/s)/unit, ``acceleration``
+(rad/s^2)/unit, ``current`` A/unit, ``load`` fraction of stall torque per unit, ``voltage`` V/unit, ``temperature``
+degC/unit, ``return_delay`` s/unit. Signed fields (``Model.signed``) name their encoding: ``("twos", bits)`` for
+Dynamixel two's complement, ``("sign", bit)`` for Feetech/AX sign-magnitude with the sign in ``bit``.
+Values without a published source are marked "unverified".
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import NamedTuple
+
+from .errors import BusError
+
+
+class UnknownModelError(BusError):
+    """A servo model name (or model number) this toolkit has no control table for."""
+
+
+class Reg(NamedTuple):
+    addr: int
+    size: int
+    access: str = "RW"
+    default: int = 0
+
+
+RPM = 2.0 * math.pi / 60.0  # rad/s per rpm
+
+# --- Dynamixel X series (Protocol 2.0): XL430, XM430, XM540, XL330 share these addresses -------------------------
+X_SERIES = {
+    "Model_Number": Reg(0, 2, "R"),
+    "Model_Information": Reg(2, 4, "R"),
+    "Firmware_Version": Reg(6, 1, "R", 45),
+    "ID": Reg(7, 1, "RW", 1),
+    "Baud_Rate": Reg(8, 1, "RW", 1),
+    "Return_Delay_Time": Reg(9, 1, "RW", 250),
+    "Drive_Mode": Reg(10, 1, "RW", 0),
+    "Operating_Mode": Reg(11, 1, "RW", 3),
+    "Secondary_ID": Reg(12, 1, "RW", 255),
+    "Protocol_Type": Reg(13, 1, "RW", 2),
+    "Homing_Offset": Reg(20, 4, "RW", 0),
+    "Moving_Threshold": Reg(24, 4, "RW", 10),
+    "Temperature_Limit": Reg(31, 1, "RW", 72),
+    "Max_Voltage_Limit": Reg(32, 2, "RW", 140),
+    "Min_Voltage_Limit": Reg(34, 2, "RW", 60),
+    "PWM_Limit": Reg(36, 2, "RW", 885),
+    "Current_Limit": Reg(38, 2, "RW", 0),
+    "Velocity_Limit": Reg(44, 4, "RW", 265),
+    "Max_Position_Limit": Reg(48, 4, "RW", 4095),
+    "Min_Position_Limit": Reg(52, 4, "RW", 0),
+    "Startup_Configuration": Reg(60, 1, "RW", 0),
+    "Shutdown": Reg(63, 1, "RW", 52),
+    "Torque_Enable": Reg(64, 1, "RW", 0),
+    "LED": Reg(65, 1, "RW", 0),
+    "Status_Return_Level": Reg(68, 1, "RW", 2),
+    "Registered_Instruction": Reg(69, 1, "R"),
+    "Hardware_Error_Status": Reg(70, 1, "R"),
+    "Velocity_I_Gain": Reg(76, 2, "RW", 1000),
+    "Velocity_P_Gain": Reg(78, 2, "RW", 100),
+    "Position_D_Gain": Reg(80, 2, "RW", 4000),
+    "Position_I_Gain": Reg(82, 2, "RW", 0),
+    "Position_P_Gain": Reg(84, 2, "RW", 640),
+    "Feedforward_2nd_Gain": Reg(88, 2, "RW", 0),
+    "Feedforward_1st_Gain": Reg(90, 2, "RW", 0),
+    "Bus_Watchdog": Reg(98, 1, "RW", 0),
+    "Goal_PWM": Reg(100, 2, "RW", 885),
+    "Goal_Current": Reg(102, 2, "RW", 0),
+    "Goal_Velocity": Reg(104, 4, "RW", 0),
+    "Profile_Acceleration": Reg(108, 4, "RW", 0),
+    "Profile_Velocity": Reg(112, 4, "RW", 0),
+    "Goal_Position": Reg(116, 4, "RW", 0),
+    "Realtime_Tick": Reg(120, 2, "R"),
+    "Moving": Reg(122, 1, "R"),
+    "Moving_Status": Reg(123, 1, "R"),
+    "Present_PWM": Reg(124, 2, "R"),
+    "Present_Current": Reg(126, 2, "R"),  # "Present Load" (0.1 %) on XL430
+    "Present_Velocity": Reg(128, 4, "R"),
+    "Present_Position": Reg(132, 4, "R"),
+    "Velocity_Trajectory": Reg(136, 4, "R"),
+    "Position_Trajectory": Reg(140, 4, "R"),
+    "Present_Input_Voltage": Reg(144, 2, "R"),
+    "Present_Temperature": Reg(146, 1, "R"),
+}
+X_SIGNED = {"Homing_Offset": ("twos", 32), "Goal_Current": ("twos", 16), "Goal_Velocity": ("twos", 32),
+            "Goal_PWM": ("twos", 16), "Present_PWM": ("twos", 16), "Present_Current": ("twos", 16),
+            "Present_Velocity": ("twos", 32), "Present_Position": ("twos", 32), "Goal_Position": ("twos", 32),
+            "Velocity_Trajectory": ("twos", 32), "Position_Trajectory": ("twos", 32)}
+X_BAUD = {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000, 7: 4_500_000}
+# Hardware Error Status bits (e-manual): 0 input voltage, 2 overheating, 3 motor encoder, 4 electrical shock, 5 overload.
+X_HW_ERRORS = {"voltage": 0x01, "overheat": 0x04, "encoder": 0x08, "shock": 0x10, "overload": 0x20}
+
+# --- Dynamixel AX series (Protocol 1.0) ----------------------------------------------------------------------------
+AX_SERIES = {
+    "Model_Number": Reg(0, 2, "R"),
+    "Firmware_Version": Reg(2, 1, "R", 24),
+    "ID": Reg(3, 1, "RW", 1),
+    "Baud_Rate": Reg(4, 1, "RW", 1),
+    "Return_Delay_Time": Reg(5, 1, "RW", 250),
+    "CW_Angle_Limit": Reg(6, 2, "RW", 0),
+    "CCW_Angle_Limit": Reg(8, 2, "RW", 1023),
+    "Temperature_Limit": Reg(11, 1, "RW", 70),
+    "Min_Voltage_Limit": Reg(12, 1, "RW", 60),
+    "Max_Voltage_Limit": Reg(13, 1, "RW", 140),
+    "Max_Torque": Reg(14, 2, "RW", 1023),
+    "Status_Return_Level": Reg(16, 1, "RW", 2),
+    "Alarm_LED": Reg(17, 1, "RW", 36),
+    "Shutdown": Reg(18, 1, "RW", 36),
+    "Torque_Enable": Reg(24, 1, "RW", 0),
+    "LED": Reg(25, 1, "RW", 0),
+    "CW_Compliance_Margin": Reg(26, 1, "RW", 1),
+    "CCW_Compliance_Margin": Reg(27, 1, "RW", 1),
+    "CW_Compliance_Slope": Reg(28, 1, "RW", 32),
+    "CCW_Compliance_Slope": Reg(29, 1, "RW", 32),
+    "Goal_Position": Reg(30, 2, "RW", 512),
+    "Moving_Speed": Reg(32, 2, "RW", 0),
+    "Torque_Limit": Reg(34, 2, "RW", 1023),
+    "Present_Position": Reg(36, 2, "R"),
+    "Present_Speed": Reg(38, 2, "R"),
+    "Present_Load": Reg(40, 2, "R"),
+    "Present_Voltage": Reg(42, 1, "R"),
+    "Present_Temperature": Reg(43, 1, "R"),
+    "Registered": Reg(44, 1, "R"),
+    "Moving": Reg(46, 1, "R"),
+    "Lock": Reg(47, 1, "RW", 0),
+    "Punch": Reg(48, 2, "RW", 32),
+}
+AX_SIGNED = {"Present_Speed": ("sign", 10), "Present_Load": ("sign", 10), "Moving_Speed": ("sign", 10)}
+AX_BAUD = {v: round(2_000_000 / (v + 1)) for v in (1, 3, 7, 9, 16, 34, 103, 207)}  # baud = 2 Mbps / (value + 1)
+# Protocol 1.0 has no hardware-error register: the status error byte carries these bits directly.
+AX_HW_ERRORS = {"voltage": 0x01, "angle": 0x02, "overheat": 0x04, "range": 0x08, "checksum": 0x10,
+                "overload": 0x20, "instruction": 0x40}
+
+# --- Feetech STS/SMS (little-endian) and SCS (big-endian) ----------------------------------------------------------
+STS_SERIES = {
+    "Firmware_Major_Version": Reg(0, 1, "R", 3),
+    "Firmware_Minor_Version": Reg(1, 1, "R", 10),
+    "Model_Number": Reg(3, 2, "R"),
+    "ID": Reg(5, 1, "RW", 1),
+    "Baud_Rate": Reg(6, 1, "RW", 0),
+    "Return_Delay_Time": Reg(7, 1, "RW", 0),
+    "Response_Status_Level": Reg(8, 1, "RW", 1),
+    "Min_Position_Limit": Reg(9, 2, "RW", 0),
+    "Max_Position_Limit": Reg(11, 2, "RW", 4095),
+    "Max_Temperature_Limit": Reg(13, 1, "RW", 70),
+    "Max_Voltage_Limit": Reg(14, 1, "RW", 140),
+    "Min_Voltage_Limit": Reg(15, 1, "RW", 40),
+    "Max_Torque_Limit": Reg(16, 2, "RW", 1000),
+    "Phase": Reg(18, 1, "RW", 12),
+    "Unloading_Condition": Reg(19, 1, "RW", 44),
+    "LED_Alarm_Condition": Reg(20, 1, "RW", 47),
+    "P_Coefficient": Reg(21, 1, "RW", 32),
+    "D_Coefficient": Reg(22, 1, "RW", 32),
+    "I_Coefficient": Reg(23, 1, "RW", 0),
+    "Minimum_Startup_Force": Reg(24, 2, "RW", 16),
+    "CW_Dead_Zone": Reg(26, 1, "RW", 1),
+    "CCW_Dead_Zone": Reg(27, 1, "RW", 1),
+    "Protection_Current": Reg(28, 2, "RW", 500),
+    "Angular_Resolution": Reg(30, 1, "RW", 1),
+    "Homing_Offset": Reg(31, 2, "RW", 0),
+    "Operating_Mode": Reg(33, 1, "RW", 0),
+    "Protective_Torque": Reg(34, 1, "RW", 20),
+    "Protection_Time": Reg(35, 1, "RW", 200),
+    "Overload_Torque": Reg(36, 1, "RW", 80),
+    "Velocity_P_Coefficient": Reg(37, 1, "RW", 10),
+    "Over_Current_Protection_Time": Reg(38, 1, "RW", 200),
+    "Velocity_I_Coefficient": Reg(39, 1, "RW", 200),
+    "Torque_Enable": Reg(40, 1, "RW", 0),
+    "Acceleration": Reg(41, 1, "RW", 0),
+    "Goal_Position": Reg(42, 2, "RW", 0),
+    "Goal_Time": Reg(44, 2, "RW", 0),
+    "Goal_Velocity": Reg(46, 2, "RW", 0),
+    "Torque_Limit": Reg(48, 2, "RW", 1000),
+    "Lock": Reg(55, 1, "RW", 1),
+    "Present_Position": Reg(56, 2, "R"),
+    "Present_Velocity": Reg(58, 2, "R"),
+    "Present_Load": Reg(60, 2, "R"),
+    "Present_Voltage": Reg(62, 1, "R"),
+    "Present_Temperature": Reg(63, 1, "R"),
+    "Status": Reg(65, 1, "R"),
+    "Moving": Reg(66, 1, "R"),
+    "Present_Current": Reg(69, 2, "R"),
+}
+STS_SIGNED = {"Homing_Offset": ("sign", 11), "Goal_Velocity": ("sign", 15), "Present_Velocity": ("sign", 15),
+              "Present_Load": ("sign", 10), "Present_Current": ("sign", 15)}
+SCS_SERIES = {k: v for k, v in STS_SERIES.items()
+              if k not in ("Protection_Current", "Angular_Resolution", "Homing_Offset", "Operating_Mode",
+                           "Protective_Torque", "Protection_Time", "Overload_Torque", "Velocity_P_Coefficient",
+                           "Over_Current_Protection_Time", "Velocity_I_Coefficient", "Torque_Limit", "Lock",
+                           "Present_Current")}
+SCS_SERIES.update({"Min_Position_Limit": Reg(9, 2, "RW", 0), "Max_Position_Limit": Reg(11, 2, "RW", 1023),
+                   "Protective_Torque": Reg(37, 1, "RW", 20), "Protection_Time": Reg(38, 1, "RW", 200),
+                   "Goal_Time": Reg(44, 2, "RW", 0), "Goal_Velocity": Reg(46, 2, "RW", 0),
+                   "Lock": Reg(48, 1, "RW", 1)})
+SCS_SIGNED = {"Goal_Velocity": ("sign", 15), "Present_Velocity": ("sign", 15), "Present_Load": ("sign", 10)}
+FEETECH_BAUD = {0: 1_000_000, 1: 500_000, 2: 250_000, 3: 128_000, 4: 115_200, 5: 76_800, 6: 57_600, 7: 38_400}
+# Status error byte bits (scservo_sdk ERRBIT_*) double as the Unloading_Condition mask.
+FEETECH_HW_ERRORS = {"voltage": 0x01, "angle": 0x02, "overheat": 0x04, "current": 0x08, "overload": 0x20}
+
+
+@dataclass(frozen=True)
+class Family:
+    """Addresses and encodings shared by every model of one series."""
+    name: str
+    protocols: tuple[str, ...]
+    table: dict[str, Reg]
+    signed: dict[str, tuple[str, int]]
+    eeprom_end: int
+    byteorder: str                    # "little" | "big" for multi-byte registers
+    baud: dict[int, int]              # Baud_Rate register value -> bits/s
+    hw_errors: dict[str, int]         # condition -> error bit
+    return_delay_unit: float          # s per Return_Delay_Time count
+
+
+FAMILIES = {
+    "x": Family("x", ("dynamixel2",), X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6),
+    "ax": Family("ax", ("dynamixel1",), AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6),
+    "sts": Family("sts", ("feetech-sts",), STS_SERIES, STS_SIGNED, 40, "little", FEETECH_BAUD, FEETECH_HW_ERRORS,
+                  2e-6),
+    "scs": Family("scs", ("feetech-scs",), SCS_SERIES, SCS_SIGNED, 40, "big", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6),
+}
+
+
+@dataclass(frozen=True)
+class Model:
+    """One servo model: its family's table plus the numbers that differ per model.
+
+    ``ticks_per_rev`` and ``center`` map ticks to radians (0 rad = ``center``); ``min_tick``/``max_tick`` is the
+    encoder's reported range in position mode. ``stall_torque`` (N·m) and ``no_load_speed`` (rad/s) are at
+    ``nominal_voltage`` (V) and drive the simulated physics.
+    """
+    name: str
+    model_number: int
+    family: Family
+    ticks_per_rev: float
+    center: int
+    min_tick: int
+    max_tick: int
+    units: dict[str, float]
+    stall_torque: float
+    no_load_speed: float
+    nominal_voltage: float
+    defaults: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def protocol(self) -> str:
+        return self.family.protocols[0]
+
+    @property
+    def table(self) -> dict[str, Reg]:
+        return self.family.table
+
+    @property
+    def eeprom_end(self) -> int:
+        return self.family.eeprom_end
+
+    @property
+    def signed(self) -> dict[str, tuple[str, int]]:
+        return self.family.signed
+
+    def reg(self, name: str) -> Reg:
+        """The register ``name``; raises UnknownModelError naming the model when it has no such register."""
+        try:
+            return self.family.table[name]
+        except KeyError:
+            raise UnknownModelError(f"{self.name} has no register {name!r}") from None
+
+    def default(self, name: str) -> int:
+        return self.defaults.get(name, self.family.table[name].default)
+
+    def ticks_to_rad(self, ticks):
+        """Raw position ticks (scalar or array) -> radians about ``center``."""
+        return (ticks - self.center) * (2.0 * math.pi / self.ticks_per_rev)
+
+    def rad_to_ticks(self, rad):
+        """Radians (scalar or array) -> raw position ticks (float; round before sending)."""
+        return rad * (self.ticks_per_rev / (2.0 * math.pi)) + self.center
+
+
+def _x(name, number, stall, rpm, volts, current_unit, **defaults):
+    units = {"position": 2 * math.pi / 4096, "velocity": 0.229 * RPM, "acceleration": 214.577 * 2 * math.pi / 3600,
+             "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6}
+    if current_unit:
+        units["current"] = current_unit
+    else:
+        units["load"] = 0.001  # XL430 reports Present Load in 0.1 % of stall torque at address 126
+    return Model(name, number, FAMILIES["x"], 4096, 2048, 0, 4095, units, stall, rpm * RPM, volts, defaults)
+
+
+_MODELS = [
+    _x("xl430-w250", 1060, 1.5, 61.0, 12.0, None, Temperature_Limit=72, Max_Voltage_Limit=140, Min_Voltage_Limit=60,
+       Velocity_Limit=265),
+    _x("xm430-w350", 1020, 4.1, 46.0, 12.0, 2.69e-3, Temperature_Limit=80, Max_Voltage_Limit=160,
+       Min_Voltage_Limit=95, Current_Limit=1193, Velocity_Limit=200),
+    _x("xm540-w270", 1120, 10.6, 39.0, 12.0, 2.69e-3, Temperature_Limit=80, Max_Voltage_Limit=160,
+       Min_Voltage_Limit=95, Current_Limit=2047, Velocity_Limit=167),
+    _x("xl330-m288", 1200, 0.52, 103.0, 5.0, 1.0e-3, Temperature_Limit=70, Max_Voltage_Limit=70,
+       Min_Voltage_Limit=35, Current_Limit=1750, Velocity_Limit=445),
+    Model("ax-12a", 12, FAMILIES["ax"], 1024 * 360 / 300, 512, 0, 1023,
+          {"position": (300 / 1024) * math.pi / 180, "velocity": 0.111 * RPM, "load": 1 / 1023, "voltage": 0.1,
+           "temperature": 1.0, "return_delay": 2e-6}, 1.5, 59.0 * RPM, 12.0),
+    # STS3215: 4096 steps/rev; speed in steps/s; acceleration in 100 steps/s^2; current 6.5 mA (unverified).
+    Model("sts3215", 777, FAMILIES["sts"], 4096, 2048, 0, 4095,
+          {"position": 2 * math.pi / 4096, "velocity": 2 * math.pi / 4096, "acceleration": 100 * 2 * math.pi / 4096,
+           "current": 6.5e-3, "load": 0.001, "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6},
+          1.9, 45.0 * RPM, 7.4),
+    # SCS0009: 1024 steps over 300 degrees (unverified), big-endian.
+    Model("scs0009", 1284, FAMILIES["scs"], 1024 * 360 / 300, 512, 0, 1023,
+          {"position": (300 / 1024) * math.pi / 180, "velocity": (300 / 1024) * math.pi / 180, "load": 0.001,
+           "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6}, 0.23, 100.0 * RPM, 6.0),
+]
+MODELS: dict[str, Model] = {m.name: m for m in _MODELS}
+PROTOCOLS = ("dynamixel2", "dynamixel1", "feetech-sts", "feetech-scs")
+
+
+def get_model(name: str) -> Model:
+    """The model called ``name`` (case-insensitive, ``_``/``-`` alike); one-line error listing the known ones."""
+    key = str(name).strip().lower().replace("_", "-")
+    if key in MODELS:
+        return MODELS[key]
+    raise UnknownModelError(f"unknown servo model {name!r}; known: {', '.join(MODELS)}")
+
+
+def model_by_number(protocol: str, number: int) -> Model:
+    """The model a ping answered with ``number`` on ``protocol``."""
+    for m in _MODELS:
+        if m.model_number == number and protocol in m.family.protocols:
+            return m
+    raise UnknownModelError(f"no known {protocol} servo has model number {number}")
+
+
+def encode_signed(value: int, encoding: tuple[str, int], size: int) -> int:
+    """A signed integer -> the unsigned register value (two's complement or sign-magnitude)."""
+    kind, bits = encoding
+    if kind == "twos":
+        return value & ((1 << (8 * size)) - 1)
+    magnitude = min(abs(int(value)), (1 << bits) - 1)
+    return magnitude | (1 << bits) if value < 0 else magnitude
+
+
+def decode_signed(raw: int, encoding: tuple[str, int], size: int) -> int:
+    """The unsigned register value -> a signed integer."""
+    kind, bits = encoding
+    if kind == "twos":
+        width = 8 * size
+        raw &= (1 << width) - 1
+        return raw - (1 << width) if raw >> (width - 1) else raw
+    return -(raw & ((1 << bits) - 1)) if raw & (1 << bits) else raw & ((1 << bits) - 1)
