@@ -120,32 +120,53 @@ def quat_to_matrix(q) -> np.ndarray:
 
 
 def matrix_to_quat(m) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) -> unit quaternions (..., 4) with w >= 0 (Shepperd's method, branch-free)."""
+    """Rotation matrices (..., 3, 3) -> unit quaternions (..., 4) with w >= 0.
+
+    Shepperd's method: each matrix uses the largest of w, x, y, z as the pivot, so 180-degree turns stay exact."""
     m = np.asarray(m, float)
-    t = np.stack([1 + m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2],
-                  1 + m[..., 0, 0] - m[..., 1, 1] - m[..., 2, 2],
-                  1 - m[..., 0, 0] + m[..., 1, 1] - m[..., 2, 2],
-                  1 - m[..., 0, 0] - m[..., 1, 1] + m[..., 2, 2]], axis=-1)
+    shape = m.shape[:-2]
+    m = m.reshape(-1, 3, 3)
+    m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
+    t = np.stack([m00 + m11 + m22, m00 - m11 - m22, m11 - m00 - m22, m22 - m00 - m11], axis=-1)
     best = np.argmax(t, axis=-1)
-    r = 0.5 * np.sqrt(np.maximum(np.take_along_axis(t, best[..., None], -1)[..., 0], 1e-300))
-    inv = 0.25 / r
-    cands = np.stack([
-        np.stack([r, (m[..., 2, 1] - m[..., 1, 2]) * inv, (m[..., 0, 2] - m[..., 2, 0]) * inv,
-                  (m[..., 1, 0] - m[..., 0, 1]) * inv], -1),
-        np.stack([(m[..., 2, 1] - m[..., 1, 2]) * inv, r, (m[..., 0, 1] + m[..., 1, 0]) * inv,
-                  (m[..., 0, 2] + m[..., 2, 0]) * inv], -1),
-        np.stack([(m[..., 0, 2] - m[..., 2, 0]) * inv, (m[..., 0, 1] + m[..., 1, 0]) * inv, r,
-                  (m[..., 1, 2] + m[..., 2, 1]) * inv], -1),
-        np.stack([(m[..., 1, 0] - m[..., 0, 1]) * inv, (m[..., 0, 2] + m[..., 2, 0]) * inv,
-                  (m[..., 1, 2] + m[..., 2, 1]) * inv, r], -1),
-    ], axis=-2)
-    q = np.take_along_axis(cands, best[..., None, None], -2)[..., 0, :]
-    q = np.where(q[..., :1] < 0, -q, q)
-    return quat_normalize(q)
+    q = np.empty((len(m), 4))
+    for k in range(4):
+        sel = np.flatnonzero(best == k)
+        if not len(sel):
+            continue
+        a = m[sel]
+        r = np.sqrt(np.maximum(1.0 + t[sel, k], 1e-300))  # = 4 * |pivot component| / 2
+        inv = 0.5 / r
+        d21, d02, d10 = a[:, 2, 1] - a[:, 1, 2], a[:, 0, 2] - a[:, 2, 0], a[:, 1, 0] - a[:, 0, 1]
+        s01, s02, s12 = a[:, 0, 1] + a[:, 1, 0], a[:, 0, 2] + a[:, 2, 0], a[:, 1, 2] + a[:, 2, 1]
+        if k == 0:
+            q[sel] = np.stack([0.5 * r, d21 * inv, d02 * inv, d10 * inv], -1)
+        elif k == 1:
+            q[sel] = np.stack([d21 * inv, 0.5 * r, s01 * inv, s02 * inv], -1)
+        elif k == 2:
+            q[sel] = np.stack([d02 * inv, s01 * inv, 0.5 * r, s12 * inv], -1)
+        else:
+            q[sel] = np.stack([d10 * inv, s02 * inv, s12 * inv, 0.5 * r], -1)
+    q *= np.where(q[:, :1] < 0, -1.0, 1.0)
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    return q.reshape(shape + (4,))
+
+
+def axis_quat(axis: int, angle) -> np.ndarray:
+    """Quaternions (..., 4) of turns about one coordinate axis (0, 1, 2) by ``angle`` (...,)."""
+    half = 0.5 * np.asarray(angle, float)
+    q = np.zeros(half.shape + (4,))
+    q[..., 0] = np.cos(half)
+    q[..., 1 + axis] = np.sin(half)
+    return q
 
 
 def quat_from_euler(angles, order: str = "XYZ") -> np.ndarray:
-    return matrix_to_quat(euler_to_matrix(angles, order))
+    """Intrinsic Euler angles (..., 3) -> quaternions (..., 4), as a product of three axis turns."""
+    angles = np.asarray(angles, float)
+    a, b, c = _order(order)
+    q = quat_mul(quat_mul(axis_quat(a, angles[..., 0]), axis_quat(b, angles[..., 1])), axis_quat(c, angles[..., 2]))
+    return np.where(q[..., :1] < 0, -q, q)
 
 
 def quat_to_euler(q, order: str = "XYZ") -> np.ndarray:

@@ -1,0 +1,107 @@
+"""Joint-name maps from common motion-capture skeletons onto H-Anim 2.0 names.
+
+Built in: ``cmu`` (the CMU BVH conversions), ``mixamo`` (any ``prefix:`` such as ``mixamorig:`` is ignored) and
+``hanim`` (H-Anim 2.0 or 1.x names). :func:`detect` picks the map that explains most of a file's names; a user map
+is a JSON or TOML table ``{file_name = "hanim_name"}`` read by :func:`load_map`. Joints a map does not name (CMU's
+zero-length LHipJoint, finger ends ...) are simply not mapped.
+"""
+from __future__ import annotations
+
+import json
+import os
+import tomllib
+from pathlib import Path
+
+from . import hanim
+from .errors import RigError
+
+_SIDES = (("Left", "l"), ("Right", "r"))
+
+
+def _cmu() -> dict[str, str]:
+    m = {"Hips": "humanoid_root", "LowerBack": "vl5", "Spine": "vt10", "Spine1": "vt1", "Neck": "vc4",
+         "Neck1": "vc2", "Head": "skullbase"}
+    for side, s in _SIDES:
+        m.update({f"{side}UpLeg": f"{s}_hip", f"{side}Leg": f"{s}_knee", f"{side}Foot": f"{s}_talocrural",
+                  f"{side}ToeBase": f"{s}_metatarsophalangeal", f"{side}Shoulder": f"{s}_sternoclavicular",
+                  f"{side}Arm": f"{s}_shoulder", f"{side}ForeArm": f"{s}_elbow", f"{side}Hand": f"{s}_radiocarpal",
+                  f"{side}FingerBase": f"{s}_metacarpophalangeal_3", f"{side[0]}Thumb": f"{s}_carpometacarpal_1"})
+    return m
+
+
+def _mixamo() -> dict[str, str]:
+    m = {"Hips": "humanoid_root", "Spine": "vl3", "Spine1": "vt10", "Spine2": "vt1", "Neck": "vc4",
+         "Head": "skullbase"}
+    fingers = {"Thumb": 1, "Index": 2, "Middle": 3, "Ring": 4, "Pinky": 5}
+    for side, s in _SIDES:
+        m.update({f"{side}UpLeg": f"{s}_hip", f"{side}Leg": f"{s}_knee", f"{side}Foot": f"{s}_talocrural",
+                  f"{side}ToeBase": f"{s}_metatarsophalangeal", f"{side}Shoulder": f"{s}_sternoclavicular",
+                  f"{side}Arm": f"{s}_shoulder", f"{side}ForeArm": f"{s}_elbow", f"{side}Hand": f"{s}_radiocarpal"})
+        for f, k in fingers.items():
+            names = ([f"{s}_carpometacarpal_1", f"{s}_metacarpophalangeal_1", f"{s}_carpal_interphalangeal_1"]
+                     if k == 1 else [f"{s}_metacarpophalangeal_{k}", f"{s}_carpal_proximal_interphalangeal_{k}",
+                                     f"{s}_carpal_distal_interphalangeal_{k}"])
+            for n, target in enumerate(names, start=1):
+                m[f"{side}Hand{f}{n}"] = target
+    return m
+
+
+BUILTIN = {"cmu": _cmu(), "mixamo": _mixamo()}
+
+
+def _strip(name: str) -> str:
+    return name.rsplit(":", 1)[-1]
+
+
+def _known_hanim() -> set[str]:
+    names = set()
+    for loa in (1, 2):
+        names.update(r[0] for r in hanim.loa_rows(loa)[0])
+    return names
+
+
+_HANIM = _known_hanim()
+
+
+def apply(names, mapping: dict[str, str] | str) -> dict[str, str]:
+    """{file joint name: H-Anim name} for the names a map covers; ``mapping`` is a dict or a built-in's name."""
+    if isinstance(mapping, str):
+        if mapping == "hanim":
+            return {n: hanim.canonical(n) for n in names if hanim.canonical(n) in _HANIM}
+        if mapping not in BUILTIN:
+            raise RigError(f"unknown name map {mapping!r} (built in: hanim, {', '.join(BUILTIN)})")
+        mapping = BUILTIN[mapping]
+    out = {}
+    for n in names:
+        target = mapping.get(n, mapping.get(_strip(n)))
+        if target is not None:
+            out[n] = hanim.canonical(target)
+    return out
+
+
+def detect(names) -> tuple[str, dict[str, str]]:
+    """The built-in map that covers most of ``names``: (map name, mapping)."""
+    names = list(names)
+    best = max(["hanim", *BUILTIN], key=lambda k: len(apply(names, k)))
+    return best, apply(names, best)
+
+
+def load_map(path: str | os.PathLike) -> dict[str, str]:
+    """A user's name map from JSON or TOML: a flat table of file joint name -> H-Anim name."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise RigError("no such name-map file", path) from None
+    try:
+        data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
+    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
+        line = getattr(e, "lineno", None)
+        raise RigError(f"name map is not valid {path.suffix.lstrip('.').upper() or 'TOML'}: {e}", path, line) from None
+    bad = [k for k, v in data.items() if not isinstance(v, str)]
+    if bad:
+        raise RigError(f"name map entry {bad[0]!r} must map to a joint name string", path)
+    unknown = [v for v in data.values() if hanim.canonical(v) not in _HANIM]
+    if unknown:
+        raise RigError(f"name map target {unknown[0]!r} is not an H-Anim joint name", path)
+    return dict(data)
