@@ -8,7 +8,6 @@ import importlib
 import os
 import sys
 
-import click
 import typer
 
 from drivers import BusError
@@ -36,14 +35,16 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 2 for any error, 130 interrupted)."""
     try:
         app(args=argv, standalone_mode=False)
-    except click.exceptions.Exit as e:
+    except typer.Exit as e:
         return e.exit_code
-    except (click.exceptions.Abort, KeyboardInterrupt):
+    except (typer.Abort, KeyboardInterrupt):
         print("marionette: interrupted", file=sys.stderr)
         return 130
-    except click.ClickException as e:
-        print(f"marionette: {e.format_message()}", file=sys.stderr)
-        return 2
+    except typer.TyperException as e:  # usage errors: bad option, missing argument, bad value
+        msg = e.format_message() if hasattr(e, "format_message") else str(e)
+        if msg:  # a bare `marionette` has already printed its help
+            print(f"marionette: {msg}", file=sys.stderr)
+        return getattr(e, "exit_code", 2) or 2
     except USER_ERRORS as e:
         print(f"marionette: {e}", file=sys.stderr)
         return 2
