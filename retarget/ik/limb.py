@@ -1,0 +1,287 @@
+"""The Limb: an SRS arm or leg of a rig skeleton, solved in closed form for N targets at once.
+
+Frames. Targets are given in the limb's BASE frame: the world orientation of the root joint's parent (sacroiliac for
+a hip, vl5 or the clavicle for a shoulder) with its origin at the root joint's centre. Pass ``base`` (N, 4, 4), the
+parent joint's world transform as rig.fk computes it, to give targets in world coordinates instead. A target is the
+position of the END joint (wrist, ankle) in metres; an orientation is that joint's frame in the same base frame,
+(N, 3, 3) matrices or (N, 4) quaternions (w, x, y, z). At rest (all rotations zero) every joint frame is parallel
+to the base frame, so an end orientation of identity is the rest orientation of the hand or foot.
+
+Output. ``q`` (N, 3, 4): the local rotations of the root, middle and end joints as rig quaternions (w, x, y, z),
+exactly what rig.fk takes (world(j) = world(parent) @ T(offset_j) @ R_j), ready to write into a rig.Clip.
+``info`` is a :class:`SolveInfo` with per-target flags and the joint angles in each joint's Euler order.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from rig.rotation import matrix_to_quat, quat_to_matrix
+from rig.skeleton import Skeleton
+
+from ..errors import RetargetError
+from .spherical import SphericalLimits
+from .srs import SRSChain, at, hinge_matrix
+from .swivel import choose_swivel
+
+_FREE = (np.full(3, -np.pi), np.full(3, np.pi))
+
+
+@dataclass
+class SolveInfo:
+    """Per-target results of :meth:`Limb.solve`; every array has the batch shape (N,) (or none for one target).
+
+    reached      target within the limb's reach (else it was clamped onto the reach)
+    miss         distance (m) between the target and the clamped target (0 when reached)
+    limits_ok    some swivel angle satisfies every joint limit (else the closest solution, clipped, is returned)
+    swivel       the swivel angle used, rad (0 = middle joint towards the projection axis)
+    angles       (N, 3, 3) joint angles, rad: root and end in their Euler orders, middle as (hinge, 0, 0)
+    error        distance (m) between the solved end-joint position and the requested target
+    orientation_error  angle (rad) between the solved and the requested end orientation (0 without one)
+    """
+
+    reached: np.ndarray
+    miss: np.ndarray
+    limits_ok: np.ndarray
+    swivel: np.ndarray
+    angles: np.ndarray
+    error: np.ndarray
+    orientation_error: np.ndarray
+
+    @property
+    def infeasible(self):
+        return ~np.asarray(self.limits_ok)
+
+    @property
+    def ok(self):
+        """Reached and within limits: the solution lands exactly on the request."""
+        return np.asarray(self.reached) & np.asarray(self.limits_ok)
+
+    def squeeze(self) -> "SolveInfo":
+        return SolveInfo(*(getattr(self, f)[0] for f in self.__dataclass_fields__))
+
+
+def _as_matrices(o, n: int, what: str) -> np.ndarray:
+    o = np.asarray(o, float)
+    if o.shape[-1] == 4:
+        o = quat_to_matrix(o)
+    if o.shape[-2:] != (3, 3):
+        raise RetargetError(f"{what} must be (N, 3, 3) matrices or (N, 4) quaternions, got shape {o.shape}")
+    return np.broadcast_to(o.reshape(-1, 3, 3), (n, 3, 3)) if o.reshape(-1, 3, 3).shape[0] == 1 else \
+        o.reshape(n, 3, 3)
+
+
+def _rotation_between(a, b):
+    """Smallest rotations (N, 3, 3) taking unit a (3,) onto unit b (N, 3)."""
+    a = np.broadcast_to(a, b.shape)
+    v = np.cross(a, b)
+    c = np.einsum("ni,ni->n", a, b)
+    k = np.zeros(b.shape + (3,))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    opposite = c < -1.0 + 1e-12
+    f = 1.0 / np.where(opposite, 1.0, 1.0 + c)
+    r = np.eye(3) + k + (k @ k) * f[:, None, None]
+    if opposite.any():  # half turn about any axis normal to a
+        axis = np.cross(a[0], [1.0, 0, 0] if abs(a[0][0]) < 0.9 else [0, 1.0, 0])
+        axis /= np.linalg.norm(axis)
+        r[opposite] = 2.0 * np.outer(axis, axis) - np.eye(3)
+    return r
+
+
+class Limb:
+    """An SRS limb (root spherical joint, middle hinge about local x, end spherical joint) of a rig skeleton.
+
+    skeleton            the rig.Skeleton at rest (H-Anim frame); any limb lengths
+    root, middle, end   joint names, e.g. "l_shoulder", "l_elbow", "l_radiocarpal" or "r_hip", "r_knee", "r_ankle"
+    orders              Euler orders the root and end limits are read in (default "XZY": flexion, abduction, twist)
+    root_limits, end_limits   (lower_xyz, upper_xyz) per local axis, radians; default the skeleton's rows
+    hinge_limits        (lower, upper) about the middle joint's x, radians; default the skeleton's x limits
+    limits              False ignores every limit (a pure closed form)
+    projection          (3,) base-frame axis that swivel 0 turns the middle joint towards; default the way the
+                        middle joint points when the limb bends at mid-range with no twist (knees forward, elbows
+                        back), which mirrors between left and right limbs
+    side                +1 left, -1 right; default from the name prefix (l_/r_) or the side of the body
+    """
+
+    def __init__(self, skeleton: Skeleton, root: str, middle: str, end: str, *, orders=("XZY", "XZY"),
+                 root_limits=None, end_limits=None, hinge_limits=None, limits: bool = True, projection=None,
+                 side: float | None = None):
+        self.skeleton = skeleton
+        self.joints = [skeleton.index(root), skeleton.index(middle), skeleton.index(end)]
+        r, m, e = self.joints
+        self.names = [skeleton.names[j] for j in self.joints]
+        if skeleton.parents[m] != r or skeleton.parents[e] != m:
+            raise RetargetError(f"{self.names[1]} must be a child of {self.names[0]} and {self.names[2]} a child of "
+                                f"{self.names[1]} in skeleton {skeleton.name!r}")
+        if skeleton.parents[r] < 0:
+            raise RetargetError(f"the limb root {self.names[0]} needs a parent joint")
+        off = skeleton.offsets
+        self.root_offset = off[r].copy()
+        if side is None:
+            nm = self.names[0]
+            side = 1.0 if nm.startswith("l_") else -1.0 if nm.startswith("r_") else \
+                (1.0 if skeleton.centers[r, 0] >= skeleton.centers[0, 0] else -1.0)
+        self.side = 1.0 if side >= 0 else -1.0
+        if not limits:
+            root_limits, end_limits, hinge_limits = _FREE, _FREE, (-np.pi, np.pi)
+        rl = root_limits if root_limits is not None else (skeleton.lower[r], skeleton.upper[r])
+        el = end_limits if end_limits is not None else (skeleton.lower[e], skeleton.upper[e])
+        hl = hinge_limits if hinge_limits is not None else (skeleton.lower[m, 0], skeleton.upper[m, 0])
+        self.root_limits = SphericalLimits.from_axes(orders[0], *rl)
+        self.end_limits = SphericalLimits.from_axes(orders[1], *el)
+        probe = SRSChain(off[m], off[e], hl[0], hl[1], projection if projection is not None else [0, 0, 1.0],
+                         self.side)
+        if projection is None:
+            projection = self._natural_projection(probe)
+        self.chain = SRSChain(off[m], off[e], hl[0], hl[1], projection, self.side)
+        self.end_zero = self.end_limits.matrix(self.end_limits.clip(np.zeros((3, 1)))[:, 0])
+
+    @staticmethod
+    def _natural_projection(chain: SRSChain) -> np.ndarray:
+        lo, span = chain.hinge_lower, chain.hinge_span
+        t = np.array([lo + 0.5 * span if span < 2 * np.pi else 0.5])
+        p0 = chain.end_rest(t)[0]
+        a0 = p0 / np.linalg.norm(p0)
+        off = chain.d1 - (chain.d1 @ a0) * a0
+        if np.linalg.norm(off) < 1e-9:
+            off = chain._bend_sign * np.cross([1.0, 0, 0], a0)
+        return off / np.linalg.norm(off)
+
+    # --- frames ----------------------------------------------------------------------------------------------
+    @property
+    def reach(self) -> tuple[float, float]:
+        """(min, max) root-to-end distance the hinge limits allow, metres."""
+        return self.chain.reach_min, self.chain.reach_max
+
+    def _to_base(self, base, n):
+        """World transform of the parent (N, 4, 4) -> (R (N, 3, 3), root centre (N, 3)) of the base frame."""
+        b = np.asarray(base, float).reshape(-1, 4, 4)
+        b = np.broadcast_to(b, (n, 4, 4)) if b.shape[0] == 1 else b
+        rot = b[:, :3, :3]
+        return rot, b[:, :3, 3] + rot @ self.root_offset
+
+    # --- solving ---------------------------------------------------------------------------------------------
+    def solve(self, targets, orientations=None, *, aim=None, axis=None, swivel=None, reference=None, base=None):
+        """Joint rotations that put the end joint at ``targets``.
+
+        targets       (N, 3) end-joint positions, metres, in the base frame (or world with ``base``); (3,) for one
+        orientations  (N, 3, 3) or (N, 4) end-joint orientations (position + orientation mode)
+        aim           (N, 3) points the end joint's ``axis`` should point at (aiming mode); ``axis`` (3,) is in
+                      the end joint's frame, default the rest direction from the middle joint to the end joint.
+                      The hand turns by the smallest rotation from its rest orientation that aims it.
+        swivel        (N,) or scalar requested swivel angles, rad; clamped to the nearest feasible value
+        reference     (N, 3) reference middle-joint (elbow/knee) positions; the swivel is the one nearest them
+        base          (N, 4, 4) or (4, 4) world transform of the root's parent joint; inputs are then world
+        Returns ``(q, info)``: q (N, 3, 4) local quaternions of root, middle, end; info a :class:`SolveInfo`.
+        """
+        t = np.asarray(targets, float)
+        single = t.ndim == 1
+        g = t.reshape(-1, 3)
+        n = g.shape[0]
+        rot = None
+        if base is not None:
+            rot, origin = self._to_base(base, n)
+            rt = np.swapaxes(rot, -1, -2)
+            g = np.einsum("nij,nj->ni", rt, g - origin)
+        goal = None
+        if orientations is not None:
+            goal = _as_matrices(orientations, n, "orientations")
+            if rot is not None:
+                goal = np.swapaxes(rot, -1, -2) @ goal
+        ch = self.chain
+        nd, dc, dist = ch.clamp_reach(g)
+        gc = nd * dc[:, None]
+        if aim is not None:
+            p = np.asarray(aim, float).reshape(-1, 3)
+            p = np.broadcast_to(p, (n, 3)) if p.shape[0] == 1 else p
+            if rot is not None:
+                p = np.einsum("nij,nj->ni", np.swapaxes(rot, -1, -2), p - origin)
+            h = ch.d2 / ch.l2 if axis is None else np.asarray(axis, float) / np.linalg.norm(axis)
+            w = p - gc
+            wn = np.linalg.norm(w, axis=1, keepdims=True)
+            w = np.where(wn > 1e-12, w / np.where(wn > 1e-12, wn, 1.0), h)
+            goal = _rotation_between(h, w)
+        theta = ch.hinge_angle(dc)
+        a, b, c, u, v = ch.root_family(nd, theta)
+        rh = hinge_matrix(theta)
+        joints = [(self.root_limits, a, b, c)]
+        if goal is not None:
+            rht = np.swapaxes(rh, -1, -2)
+            fam2 = [rht @ np.swapaxes(x, -1, -2) @ goal for x in (a, b, c)]
+            joints.append((self.end_limits, *fam2))
+        pref = swivel
+        if reference is not None:
+            e = np.asarray(reference, float).reshape(-1, 3)
+            e = np.broadcast_to(e, (n, 3)) if e.shape[0] == 1 else e
+            if rot is not None:
+                e = np.einsum("nij,nj->ni", np.swapaxes(rot, -1, -2), e - origin)
+            pref = self.swivel_of(e, gc, nd, u, v)
+        psi, feasible = choose_swivel(joints, n, pref)
+        r1 = at(a, b, c, psi)
+        r2 = np.swapaxes(r1 @ rh, -1, -2) @ goal if goal is not None else np.broadcast_to(self.end_zero, (n, 3, 3))
+        ang1, v1 = self.root_limits.best_angles(r1)
+        ang2, v2 = self.end_limits.best_angles(r2)
+        if not self.root_limits.unlimited:
+            r1 = self.root_limits.matrix(ang1)
+        if not self.end_limits.unlimited:
+            r2 = self.end_limits.matrix(ang2)
+        limits_ok = feasible & (v1 + v2 <= 1e-9)
+        q = matrix_to_quat(np.stack([r1, rh, r2], axis=1))
+        angles = np.stack([ang1, np.stack([theta, np.zeros(n), np.zeros(n)], -1), ang2], axis=1)
+        end = np.einsum("nij,nj->ni", r1, ch.end_rest(theta))
+        err = np.linalg.norm(end - g, axis=1)
+        if goal is not None and orientations is not None:
+            rel = np.swapaxes(goal, -1, -2) @ (r1 @ rh @ r2)
+            ori = np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1.0) * 0.5, -1.0, 1.0))
+        else:
+            ori = np.zeros(n)
+        reached = (dist >= ch.reach_min - 1e-12) & (dist <= ch.reach_max + 1e-12)
+        info = SolveInfo(reached, np.abs(dist - dc), limits_ok, psi, angles, err, ori)
+        if single:
+            return q[0], info.squeeze()
+        return q, info
+
+    def swivel_of(self, elbow, gc, nd=None, u=None, v=None):
+        """Swivel angles (N,) that put the middle joint nearest ``elbow`` (N, 3) for end positions ``gc`` (N, 3),
+        both in the base frame."""
+        if nd is None:
+            nd, _, _ = self.chain.clamp_reach(gc)
+        if u is None:
+            u, v = self.chain.swivel_basis(nd)
+        return np.arctan2(np.einsum("ni,ni->n", elbow, v), np.einsum("ni,ni->n", elbow, u))
+
+    # --- forward ----------------------------------------------------------------------------------------------
+    def forward_transforms(self, q, base=None) -> np.ndarray:
+        """Local rotations (N, 3, 4) or (N, 3, 3, 3) -> (N, 3, 4, 4) transforms of root, middle and end joints in
+        the base frame (or world with ``base``, the parent's (N, 4, 4) world transform)."""
+        q = np.asarray(q, float)
+        single = q.ndim == (2 if q.shape[-1] == 4 else 3)
+        m = quat_to_matrix(q) if q.shape[-1] == 4 else q
+        m = m.reshape(-1, 3, 3, 3)
+        n = m.shape[0]
+        ch = self.chain
+        out = np.zeros((n, 3, 4, 4))
+        out[..., 3, 3] = 1.0
+        w0 = m[:, 0]
+        w1 = w0 @ m[:, 1]
+        out[:, 0, :3, :3] = w0
+        out[:, 1, :3, :3] = w1
+        out[:, 2, :3, :3] = w1 @ m[:, 2]
+        out[:, 1, :3, 3] = w0 @ ch.d1
+        out[:, 2, :3, 3] = out[:, 1, :3, 3] + w1 @ ch.d2
+        if base is not None:
+            rot, origin = self._to_base(base, n)
+            world = np.zeros((n, 4, 4))
+            world[:, :3, :3], world[:, :3, 3], world[:, 3, 3] = rot, origin, 1.0
+            out = world[:, None] @ out
+        return out[0] if single else out
+
+    def forward(self, q, base=None) -> np.ndarray:
+        """Local rotations (N, 3, 4) -> end-joint positions (N, 3), metres, base frame (or world with ``base``)."""
+        return self.forward_transforms(q, base)[..., 2, :3, 3]
+
+    def middle(self, q, base=None) -> np.ndarray:
+        """Local rotations (N, 3, 4) -> middle-joint (elbow/knee) positions (N, 3)."""
+        return self.forward_transforms(q, base)[..., 1, :3, 3]

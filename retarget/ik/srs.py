@@ -1,0 +1,170 @@
+"""The SRS chain in closed form (Tolani, Goswami & Badler 2000, implemented from the paper), batch-first.
+
+A limb is a spherical root joint (shoulder, hip), a hinge about the middle joint's local x axis (elbow, knee) and
+a spherical end joint (wrist, ankle). In the limb's base frame (the orientation of the root's parent, origin at the
+root's centre) with local rotations R1, Rh = R_x(theta), R2 (rig's convention, world(j) = world(parent) T(offset_j) R_j):
+
+    middle joint  = R1 d1
+    end joint     = R1 (d1 + Rh d2)
+    end rotation  = R1 Rh R2
+
+d1, d2 are the rest offsets (metres). The hinge angle follows from the root-to-end distance alone; the rest of the
+solution is a one-parameter family, the swivel angle psi of the middle joint about the root-to-end axis n. Every
+entry of R1(psi) and R2(psi) is affine in (cos psi, sin psi), which is what makes the joint limits analytic
+(see :mod:`.swivel`): R1(psi) = A + cos(psi) B + sin(psi) C.
+
+The swivel angle is measured from the projection axis p: psi = 0 puts the middle joint on the side of p (p projected
+onto the plane normal to n), and psi turns it about ``side * n`` so that mirrored limbs take mirrored angles.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import RetargetError
+
+TWO_PI = 2.0 * np.pi
+_EPS = 1e-12
+
+
+def _unit(v, fallback):
+    """Rows of v normalised; rows shorter than ~1e-12 of the limb scale take ``fallback`` (same shape)."""
+    n = np.sqrt(np.einsum("...i,...i->...", v, v))
+    ok = n > _EPS
+    return np.where(ok[..., None], v / np.where(ok, n, 1.0)[..., None], fallback), n
+
+
+class SRSChain:
+    """Geometry of one SRS limb and its closed form.
+
+    d1, d2            (3,) rest offsets of the middle joint from the root and of the end from the middle, metres
+    hinge_lower/upper middle-joint limits about its local x axis, radians
+    projection        (3,) the projection axis in the base frame (psi = 0 side of the middle joint)
+    side              +1 for a left limb, -1 for a right one (the sense in which psi turns)
+    """
+
+    def __init__(self, d1, d2, hinge_lower: float, hinge_upper: float, projection, side: float = 1.0):
+        self.d1 = np.asarray(d1, float).reshape(3)
+        self.d2 = np.asarray(d2, float).reshape(3)
+        self.l1, self.l2 = float(np.linalg.norm(self.d1)), float(np.linalg.norm(self.d2))
+        if self.l1 < 1e-9 or self.l2 < 1e-9:
+            raise RetargetError("an SRS limb needs two segments of non-zero length")
+        self.hinge_lower, self.hinge_upper = float(hinge_lower), float(hinge_upper)
+        if self.hinge_lower > self.hinge_upper:
+            raise RetargetError("hinge lower limit above its upper limit")
+        self.hinge_span = self.hinge_upper - self.hinge_lower
+        self.side = 1.0 if side >= 0 else -1.0
+        p = np.asarray(projection, float).reshape(3)
+        self.projection = p / np.linalg.norm(p)
+        # a second axis for targets that lie on the projection axis itself (no plane to project into)
+        alt = np.array([0.0, 1.0, 0.0]) if abs(self.projection[1]) < 0.9 else np.array([0.0, 0.0, 1.0])
+        self.fallback = alt - (alt @ self.projection) * self.projection
+        self.fallback /= np.linalg.norm(self.fallback)
+        d1, d2 = self.d1, self.d2
+        # |d1 + R_x(t) d2|^2 = k0 + 2 (P cos t + Q sin t) = k0 + 2 rho cos(t - phi)
+        self.k0 = float(d1 @ d1 + d2 @ d2 + 2.0 * d1[0] * d2[0])
+        p_, q_ = d1[1] * d2[1] + d1[2] * d2[2], d1[2] * d2[1] - d1[1] * d2[2]
+        self.rho, self.phi = float(np.hypot(p_, q_)), float(np.arctan2(q_, p_))
+        cands = [self.hinge_lower, self.hinge_upper]
+        for t in (self.phi, self.phi + np.pi):
+            if self.hinge_contains(t):
+                cands.append(t)
+        r = [self.distance(t) for t in cands]
+        self.reach_min, self.reach_max = float(min(r)), float(max(r))
+        # which way the middle joint sits off the root-end line when the limb is almost straight (fallback frame)
+        mid = self.hinge_lower + 0.5 * self.hinge_span if self.hinge_span < TWO_PI else 0.5
+        p0 = self.end_rest(np.array([mid]))[0]
+        a0 = p0 / np.linalg.norm(p0)
+        self._bend_sign = 1.0 if np.cross([1.0, 0.0, 0.0], a0) @ (d1 - (d1 @ a0) * a0) >= 0 else -1.0
+
+    # --- the hinge ---------------------------------------------------------------------------------------------
+    def hinge_contains(self, t) -> bool:
+        return self.hinge_span >= TWO_PI or (t - self.hinge_lower) % TWO_PI <= self.hinge_span + 1e-12
+
+    def distance(self, theta):
+        """Root-to-end distance (m) at hinge angle(s) theta (rad)."""
+        return np.sqrt(np.maximum(self.k0 + 2.0 * self.rho * np.cos(np.asarray(theta) - self.phi), 0.0))
+
+    def hinge_angle(self, dist):
+        """Hinge angles (N,) within the limits that put the end at distance ``dist`` (N,) (already in reach)."""
+        if self.rho < _EPS:  # the distance does not depend on the hinge (d2 along the hinge axis)
+            return np.full(np.shape(dist), np.clip(0.0, self.hinge_lower, self.hinge_upper))
+        c = np.clip((np.asarray(dist) ** 2 - self.k0) / (2.0 * self.rho), -1.0, 1.0)
+        w = np.arccos(c)
+        lo, span = self.hinge_lower, self.hinge_span
+        if span >= TWO_PI:
+            return wrap_pm(self.phi + w)
+        r1 = (self.phi + w - lo) % TWO_PI
+        r2 = (self.phi - w - lo) % TWO_PI
+        # distance outside the interval, measured to its nearer end around the circle
+        o1 = np.maximum(r1 - span, 0.0)
+        o1 = np.minimum(o1, np.where(o1 > 0, TWO_PI - r1, 0.0))
+        o2 = np.maximum(r2 - span, 0.0)
+        o2 = np.minimum(o2, np.where(o2 > 0, TWO_PI - r2, 0.0))
+        r = np.where(o2 < o1, r2, r1)
+        # rounding can leave the root a hair outside; clamp to the nearer limit
+        r = np.where(r > span, np.where(r - span < TWO_PI - r, span, 0.0), r)
+        return lo + r
+
+    def end_rest(self, theta):
+        """End-joint positions (N, 3) in the root's frame with R1 = I: d1 + R_x(theta) d2."""
+        c, s = np.cos(theta), np.sin(theta)
+        d1, d2 = self.d1, self.d2
+        return np.stack([np.full_like(c, d1[0] + d2[0]), d1[1] + c * d2[1] - s * d2[2],
+                         d1[2] + s * d2[1] + c * d2[2]], axis=-1)
+
+    # --- the swivel family -----------------------------------------------------------------------------------
+    def clamp_reach(self, g):
+        """Targets (N, 3) -> (unit directions n (N, 3), clamped distances (N,), raw distances (N,))."""
+        rest = self.d1 + self.d2
+        n, dist = _unit(g, rest / np.linalg.norm(rest) if np.linalg.norm(rest) > _EPS else np.array([0, -1.0, 0]))
+        return n, np.clip(dist, self.reach_min, self.reach_max), dist
+
+    def swivel_basis(self, n):
+        """Unit n (N, 3) -> (u, v) (N, 3) each: the circle's axes, u from the projection axis, v = side n x u.
+
+        A target on the projection axis leaves no plane to project it into; u then comes from a second axis
+        perpendicular to the first (never parallel to n as well)."""
+        p, f = self.projection, self.fallback
+        uf, _ = _unit(f - (n @ f)[:, None] * n, np.broadcast_to(f, n.shape))
+        u, _ = _unit(p - (n @ p)[:, None] * n, uf)
+        return u, self.side * np.cross(n, u)
+
+    def root_family(self, n, theta):
+        """R1(psi) = A + cos(psi) B + sin(psi) C for unit targets n (N, 3) at hinge angles theta (N,).
+
+        Returns A, B, C (N, 3, 3) and the circle axes u, v (N, 3)."""
+        p0 = self.end_rest(theta)
+        a0 = p0 / np.linalg.norm(p0, axis=-1, keepdims=True)
+        d1 = self.d1
+        off = d1 - (a0 @ d1)[:, None] * a0
+        bend = self._bend_sign * np.cross(np.array([1.0, 0.0, 0.0]), a0)
+        b0, _ = _unit(off, bend / np.linalg.norm(bend, axis=-1, keepdims=True))
+        u, v = self.swivel_basis(n)
+        fr = np.stack([a0, b0, np.cross(a0, b0)], axis=-1)          # rest frame: end direction, middle side
+        ft = np.stack([n, u, np.cross(n, u)], axis=-1)              # target frame at psi = 0
+        r0 = ft @ np.swapaxes(fr, -1, -2)
+        a = n[:, :, None] * np.einsum("ni,nij->nj", n, r0)[:, None, :]   # n n^T R0: the part psi leaves alone
+        b = r0 - a
+        c = self.side * np.cross(n[:, :, None], r0, axis=1)             # [n]x R0, column by column
+        return a, b, c, u, v
+
+
+def wrap_pm(x):
+    return (np.asarray(x) + np.pi) % TWO_PI - np.pi
+
+
+def hinge_matrix(theta):
+    """R_x(theta) (N, 3, 3)."""
+    c, s = np.cos(theta), np.sin(theta)
+    m = np.zeros(np.shape(theta) + (3, 3))
+    m[..., 0, 0] = 1.0
+    m[..., 1, 1] = c
+    m[..., 2, 2] = c
+    m[..., 1, 2] = -s
+    m[..., 2, 1] = s
+    return m
+
+
+def at(a, b, c, psi):
+    """A + cos(psi) B + sin(psi) C for psi (N,) -> (N, 3, 3)."""
+    return a + np.cos(psi)[:, None, None] * b + np.sin(psi)[:, None, None] * c
