@@ -1,0 +1,314 @@
+"""The small servo-bus interface, the port it runs on, and :func:`open_bus` (by device path, pty path or URL).
+
+A :class:`Bus` speaks in register values (raw counts, signed where the register is signed); radians live one level
+up in :mod:`drivers.motors`. Every transaction holds the bus lock, because neither vendor SDK is thread-safe.
+
+    >>> bus = open_bus("sim://dynamixel2?model=xl430-w250&ids=1-20", "dynamixel2")   # or "/dev/ttyUSB0"
+    >>> bus.sync_read(range(1, 21), "Present_Position")                               # (20,) int64 ticks
+"""
+from __future__ import annotations
+
+import errno
+import select
+import threading
+from abc import ABC, abstractmethod
+from typing import Iterable, Sequence
+from urllib.parse import urlsplit
+
+import numpy as np
+import serial
+
+from .errors import BusError
+from .models import FAMILIES, Family, Reg, UnknownModelError, model_by_number
+
+PROTOCOL_FAMILY = {"dynamixel2": "x", "dynamixel1": "ax", "feetech-sts": "sts", "feetech-scs": "scs"}
+
+
+class PortError(BusError):
+    """The serial port could not be opened or was lost."""
+
+
+class NoReply(BusError):
+    """One or more servos sent no (or a garbled) status packet. ``ids`` names them; ``partial`` holds the rest."""
+
+    def __init__(self, message: str, ids: Sequence[int], partial: dict | None = None):
+        super().__init__(message)
+        self.ids = list(ids)
+        self.partial = partial or {}
+
+
+class ServoError(BusError):
+    """A servo answered but refused the instruction (its status packet carried an error)."""
+
+    def __init__(self, message: str, id: int, code: int):
+        super().__init__(message)
+        self.id, self.code = id, code
+
+
+# ---- the port ---------------------------------------------------------------------------------------------------
+
+def open_serial(port: str, baud: int) -> serial.SerialBase:
+    """pyserial port for a device/pty path or a URL (``sim://``, ``socket://``, ``loop://``); errors say what to check."""
+    try:
+        if "://" in port:
+            if port.startswith("sim://"):
+                import drivers.sim  # noqa: F401  registers the sim:// pyserial handler (in-process simulated bus)
+            return serial.serial_for_url(port, baudrate=baud, timeout=0)
+        # exclusive: a second program on the same adapter garbles both conversations; refuse it up front
+        return serial.Serial(port=port, baudrate=baud, bytesize=serial.EIGHTBITS, timeout=0, exclusive=True)
+    except serial.SerialException as e:
+        raise port_error(port, e) from None
+    except ValueError as e:
+        if "://" in port:
+            raise PortError(f"cannot open bus URL {port!r}: {e}") from None
+        raise PortError(f"cannot open {port} at {baud} baud: {e}") from None
+    except OSError as e:
+        raise port_error(port, e) from None
+
+
+def port_error(port: str, e: Exception) -> PortError:
+    code = getattr(e, "errno", None)
+    text = str(e)
+    if code == errno.ENOENT or "No such file" in text:
+        return PortError(f"no such port {port}: is the adapter plugged in? (ls /dev/ttyUSB* /dev/ttyACM*)")
+    if code in (errno.EACCES, errno.EPERM) or "Permission denied" in text:
+        return PortError(f"no permission to open {port}: add yourself to the 'dialout' group "
+                         "(sudo usermod -aG dialout $USER, then log in again)")
+    if code in (errno.EBUSY, errno.EAGAIN) or "exclusively lock" in text or "busy" in text.lower():
+        return PortError(f"port {port} is busy: another program (another marionette, LeRobot, Dynamixel Wizard) "
+                         "has it open; close that first")
+    if code == errno.EIO:
+        return PortError(f"lost {port} (I/O error): the adapter was unplugged or the simulator stopped")
+    return PortError(f"cannot open {port}: {text}")
+
+
+def sdk_port_class(base: type) -> type:
+    """A subclass of an SDK ``PortHandler`` that opens URLs, clears its input for real, and waits without spinning."""
+
+    class Port(base):
+        latency_ms = 16.0  # the FTDI default latency timer; the SDK allows twice this for every reply
+
+        def setupPort(self, cflag_baud):
+            if self.is_open:
+                self.closePort()
+            self.ser = open_serial(self.port_name, self.baudrate)
+            self.is_open = True
+            self.ser.reset_input_buffer()
+            self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
+            try:
+                self._fd = self.ser.fileno()
+            except Exception:  # in-process URL ports have no descriptor; their replies are ready at once
+                self._fd = None
+            return True
+
+        def clearPort(self):
+            # scservo_sdk's clearPort() only flushes output, so a late reply to the last instruction would be
+            # read as the answer to this one; drop whatever is waiting instead.
+            self.ser.reset_input_buffer()
+
+        def setPacketTimeout(self, packet_length):
+            self.packet_start_time = self.getCurrentTime()
+            self.packet_timeout = self.tx_time_per_byte * packet_length + self.latency_ms * 2.0 + 2.0
+
+        def readPort(self, length):
+            # The SDKs poll readPort with timeout=0 in a tight loop (100 % of a core while waiting). Sleeping in
+            # select until bytes arrive or the packet deadline passes gives the same answer without the spin.
+            if self._fd is not None and not self.ser.in_waiting:
+                left = (self.packet_timeout - self.getTimeSinceStart()) / 1000.0
+                if left > 0:
+                    select.select([self._fd], [], [], min(left, 0.05))
+            return self.ser.read(length)
+
+    Port.__name__ = f"Url{base.__module__.split('.')[0]}PortHandler"
+    return Port
+
+
+def default_latency_ms(port: str) -> float:
+    """Reply allowance per transaction: simulators and ptys answer in well under a millisecond, USB adapters don't."""
+    if "://" in port or port.startswith("/dev/pts/"):
+        return 2.0
+    return 16.0
+
+
+# ---- values <-> bytes (batch) -------------------------------------------------------------------------------------
+
+def decode(raw: np.ndarray, size: int, signed: tuple[str, int] | None, byteorder: str) -> np.ndarray:
+    """(..., size) uint8 register bytes -> (...,) int64 values."""
+    raw = np.asarray(raw, dtype=np.int64)
+    shifts = 8 * np.arange(size)
+    if byteorder == "big":
+        shifts = shifts[::-1]
+    v = (raw << shifts).sum(-1)
+    if signed:
+        kind, bits = signed
+        if kind == "twos":
+            top = 1 << (8 * size)
+            v = np.where(v >= top >> 1, v - top, v)
+        else:
+            mask = (1 << bits) - 1
+            v = np.where(v & (1 << bits), -(v & mask), v & mask)
+    return v
+
+
+def encode(values, size: int, signed: tuple[str, int] | None, byteorder: str, what: str) -> np.ndarray:
+    """(N,) integer values -> (N, size) uint8 register bytes; a value that does not fit is refused, not truncated."""
+    v = np.asarray(values)
+    if v.dtype.kind == "f":
+        if not np.all(np.isfinite(v)) or np.any(v != np.rint(v)):
+            raise BusError(f"{what}: register values are whole counts, got {values!r}")
+    v = v.astype(np.int64).reshape(-1)
+    if signed:
+        kind, bits = signed
+        lo, hi = (-(1 << (8 * size - 1)), (1 << (8 * size - 1)) - 1) if kind == "twos" else (-(1 << bits) + 1,
+                                                                                            (1 << bits) - 1)
+    else:
+        lo, hi = 0, (1 << (8 * size)) - 1
+    bad = (v < lo) | (v > hi)
+    if bad.any():
+        raise BusError(f"{what}: value {int(v[bad][0])} is outside {lo}..{hi}")
+    if signed and signed[0] == "sign":
+        v = np.where(v < 0, (-v) | (1 << signed[1]), v)
+    v = v & ((1 << (8 * size)) - 1)
+    shifts = 8 * np.arange(size)
+    if byteorder == "big":
+        shifts = shifts[::-1]
+    return ((v[:, None] >> shifts) & 0xFF).astype(np.uint8)
+
+
+# ---- the interface ---------------------------------------------------------------------------------------------
+
+class Bus(ABC):
+    """Servos of one protocol on one port. Values are raw register counts; ids are 0..252."""
+
+    protocol: str = ""
+
+    def __init__(self, port: str, baud: int):
+        self.port, self.baud = port, int(baud)
+        self.family: Family = FAMILIES[PROTOCOL_FAMILY[self.protocol]]
+        self.lock = threading.RLock()
+        self.closed = False
+
+    # -- registers
+    def reg(self, register: str | Reg) -> tuple[str, Reg]:
+        if isinstance(register, Reg):
+            return f"address {register.addr}", register
+        try:
+            return register, self.family.table[register]
+        except KeyError:
+            near = [k for k in self.family.table if register.lower().replace("-", "_") in k.lower()]
+            hint = f" (did you mean {', '.join(near[:3])}?)" if near else ""
+            raise BusError(f"{self.protocol} servos have no register {register!r}{hint}") from None
+
+    def _signed(self, name: str):
+        return self.family.signed.get(name)
+
+    def describe(self, model_number: int) -> str:
+        try:
+            return model_by_number(self.protocol, model_number).name
+        except UnknownModelError:
+            return f"unknown-{model_number}"
+
+    # -- what every bus does
+    @abstractmethod
+    def ping(self, id: int) -> int | None:
+        """Model number of servo ``id``, or None when nothing answers."""
+
+    def scan(self, ids: Iterable[int] = range(0, 253)) -> list[dict]:
+        """``[{"id", "model", "model_number"}]`` of every servo that answers, in id order."""
+        found = []
+        for i in ids:
+            n = self.ping(int(i))
+            if n is not None:
+                found.append({"id": int(i), "model": self.describe(n), "model_number": int(n)})
+        return found
+
+    @abstractmethod
+    def read_bytes(self, id: int, addr: int, size: int) -> bytes: ...
+
+    @abstractmethod
+    def write_bytes(self, id: int, addr: int, data: bytes) -> None: ...
+
+    @abstractmethod
+    def sync_read_bytes(self, ids: Sequence[int], addr: int, size: int) -> np.ndarray:
+        """(N, size) uint8; raises :class:`NoReply` naming every silent id (``partial``: id -> bytes of the rest)."""
+
+    @abstractmethod
+    def sync_write_bytes(self, ids: Sequence[int], addr: int, data: np.ndarray) -> None: ...
+
+    def read(self, id: int, register: str | Reg) -> int:
+        name, r = self.reg(register)
+        return int(decode(np.frombuffer(self.read_bytes(id, r.addr, r.size), np.uint8), r.size, self._signed(name),
+                          self.family.byteorder))
+
+    def write(self, id: int, register: str | Reg, value: int) -> None:
+        name, r = self.reg(register)
+        if r.access == "R":
+            raise BusError(f"{name} is read-only")
+        data = encode([value], r.size, self._signed(name), self.family.byteorder, f"{name} of ID {id}")
+        self.write_bytes(id, r.addr, data[0].tobytes())
+
+    def sync_read(self, ids: Sequence[int], register: str | Reg) -> np.ndarray:
+        """(N,) int64 values of ``register`` from each of ``ids`` in one transaction (where the protocol has one)."""
+        name, r = self.reg(register)
+        ids = self._ids(ids)
+        try:
+            raw = self.sync_read_bytes(ids, r.addr, r.size)
+        except NoReply as e:
+            part = {i: int(decode(np.frombuffer(b, np.uint8), r.size, self._signed(name), self.family.byteorder))
+                    for i, b in e.partial.items()}
+            raise NoReply(str(e), e.ids, part) from None
+        return decode(raw, r.size, self._signed(name), self.family.byteorder)
+
+    def sync_write(self, ids: Sequence[int], register: str | Reg, values) -> None:
+        name, r = self.reg(register)
+        if r.access == "R":
+            raise BusError(f"{name} is read-only")
+        ids = self._ids(ids)
+        values = np.broadcast_to(np.asarray(values), (len(ids),))
+        self.sync_write_bytes(ids, r.addr, encode(values, r.size, self._signed(name), self.family.byteorder, name))
+
+    def bulk_read(self, items: Sequence[tuple[int, str | Reg]]) -> list[int]:
+        """Values of a different register per servo; one transaction where the protocol has Bulk Read."""
+        return [self.read(i, reg) for i, reg in items]
+
+    def torque(self, ids: Sequence[int], on: bool = True) -> None:
+        self.sync_write(ids, "Torque_Enable", 1 if on else 0)
+
+    def close(self) -> None:
+        self.closed = True
+
+    def _ids(self, ids) -> list[int]:
+        ids = [int(i) for i in ids]
+        if len(set(ids)) != len(ids):
+            dup = sorted({i for i in ids if ids.count(i) > 1})
+            raise BusError(f"ID {dup[0]} is listed twice in one group transaction")
+        bad = [i for i in ids if not 0 <= i <= 252]
+        if bad:
+            raise BusError(f"servo IDs are 0..252, got {bad[0]}")
+        if not ids:
+            raise BusError("a group transaction needs at least one ID")
+        return ids
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def __repr__(self):
+        return f"<{type(self).__name__} {self.port} {self.baud} baud>"
+
+
+def open_bus(port: str, protocol: str, baud: int = 1_000_000, *, latency_ms: float | None = None) -> Bus:
+    """A bus on a device path (``/dev/ttyUSB0``), a pty path, or a URL (``sim://dynamixel2?...``)."""
+    if protocol not in PROTOCOL_FAMILY:
+        raise BusError(f"unknown protocol {protocol!r}; one of {', '.join(PROTOCOL_FAMILY)}")
+    if "://" in port and not urlsplit(port).scheme:
+        raise BusError(f"bad bus URL {port!r}")
+    if protocol.startswith("dynamixel"):
+        from .dynamixel import Dynamixel1Bus, Dynamixel2Bus
+        cls = Dynamixel2Bus if protocol == "dynamixel2" else Dynamixel1Bus
+    else:
+        from .feetech import FeetechBus, ScsBus
+        cls = FeetechBus if protocol == "feetech-sts" else ScsBus
+    return cls(port, baud, latency_ms=default_latency_ms(port) if latency_ms is None else latency_ms)

@@ -1,0 +1,185 @@
+"""What the two vendor SDKs share: opening their PortHandler on our port, one lock per transaction, and
+turning their result codes and status error bytes into errors that say what to check.
+
+``dynamixel_sdk`` and ``scservo_sdk`` have the same shape (scservo_sdk is a fork): ``PortHandler``,
+``PacketHandler``, ``rxPacket``, ``syncReadTx``, ``syncWriteTxOnly``, result codes ``COMM_*`` (different numbers).
+The protocol files say where the id, error byte and data sit in a status packet.
+"""
+from __future__ import annotations
+
+import threading
+from contextlib import nullcontext
+from typing import Sequence
+
+import numpy as np
+import serial
+
+from .bus import Bus, NoReply, PortError, ServoError, port_error, sdk_port_class
+from .errors import BusError
+
+
+class SdkBus(Bus):
+    sdk = None                      # the vendor module
+    pkt_id = pkt_error = pkt_data = 0  # offsets into a status packet as the SDK returns it
+    global_lock = None              # set where the SDK keeps state in module globals
+
+    def __init__(self, port: str, baud: int, *, latency_ms: float = 16.0):
+        super().__init__(port, baud)
+        sdk = self.sdk
+        self.codes = {getattr(sdk, k): k for k in dir(sdk) if k.startswith("COMM_")}
+        self.ph = self.packet_handler()
+        self.h = sdk_port_class(sdk.PortHandler)(port)
+        self.h.latency_ms = float(latency_ms)
+        self.alarms: dict[int, int] = {}  # id -> hardware alarm bits of its last status packet (0 once cleared)
+        self._names = {r.addr: n for n, r in self.family.table.items()}
+        with self._txn():
+            if not self.h.setBaudRate(self.baud):  # opens the port (and re-opens it on later calls)
+                raise BusError(f"{self.baud} baud is not a rate {sdk.__name__} supports"
+                               f"{' (Feetech tops out at 1000000)' if 'scservo' in sdk.__name__ else ''}")
+
+    def packet_handler(self):
+        raise NotImplementedError
+
+    # -- one transaction at a time
+    def _txn(self):
+        bus = self
+
+        class Txn:
+            def __enter__(self):
+                bus.lock.acquire()
+                self.g = bus.global_lock or nullcontext()
+                self.g.__enter__()
+                if bus.closed:
+                    self.__exit__(None, None, None)
+                    raise BusError(f"bus on {bus.port} is closed")
+                bus.before_transaction()
+                return self
+
+            def __exit__(self, et, e, tb):
+                self.g.__exit__(et, e, tb)
+                bus.lock.release()
+                if et is not None and issubclass(et, (serial.SerialException, OSError)) and \
+                        not isinstance(e, BusError):
+                    raise port_error(bus.port, e) from None
+                return False
+
+        return Txn()
+
+    def before_transaction(self):
+        """Hook for SDK state that must be set before every packet (Feetech's byte order)."""
+
+    def name_at(self, addr: int) -> str:
+        return self._names.get(addr, f"address {addr}")
+
+    # -- results and status errors
+    def comm_fail(self, result: int, id: int, what: str) -> BusError:
+        code = self.codes.get(result, str(result))
+        where = f"{self.port} at {self.baud} baud"
+        if code == "COMM_RX_TIMEOUT":
+            return NoReply(f"no status packet from ID {id} ({what}) on {where}: check the servo's power and cable, "
+                           f"its ID (marionette scan --port {self.port} --protocol {self.protocol}), the baud rate "
+                           "(--all-bauds) and the protocol", [id])
+        if code == "COMM_RX_CORRUPT":
+            return NoReply(f"garbled status packet from ID {id} ({what}) on {where}: two servos may share ID {id} "
+                           "(connect them one at a time and give each its own ID), or the baud rate or protocol "
+                           "is wrong", [id])
+        if code in ("COMM_TX_FAIL", "COMM_TX_ERROR"):
+            return PortError(f"could not send to ID {id} ({what}) on {self.port}: the adapter may be unplugged")
+        if code == "COMM_PORT_BUSY":
+            return PortError(f"{self.port} is in the middle of another transaction")
+        if code == "COMM_NOT_AVAILABLE":
+            return BusError(f"{self.protocol} has no such instruction ({what})")
+        return BusError(f"{what} on {self.port} failed: {code}")
+
+    def check(self, result: int, error: int, id: int, what: str, write_addr: int | None = None) -> None:
+        if result != self.sdk.COMM_SUCCESS:
+            raise self.comm_fail(result, id, what)
+        self.status(id, error, what, write_addr)
+
+    def status(self, id: int, error: int, what: str, write_addr: int | None = None) -> None:
+        """Record hardware alarms; raise :class:`ServoError` when the servo refused the instruction."""
+        raise NotImplementedError
+
+    # -- the interface on the SDK
+    def ping(self, id: int) -> int | None:
+        with self._txn():
+            model, result, error = self.ph.ping(self.h, int(id))
+        if result == self.sdk.COMM_SUCCESS:
+            self.status(id, error, "ping")
+            return int(model)
+        if self.codes.get(result) == "COMM_RX_TIMEOUT":
+            return None
+        raise self.comm_fail(result, id, "ping")
+
+    def read_bytes(self, id: int, addr: int, size: int) -> bytes:
+        with self._txn():
+            data, result, error = self.ph.readTxRx(self.h, int(id), addr, size)
+        self.check(result, error, id, f"read of {self.name_at(addr)}")
+        return bytes(data)
+
+    def write_bytes(self, id: int, addr: int, data: bytes) -> None:
+        with self._txn():
+            result, error = self.ph.writeTxRx(self.h, int(id), addr, len(data), list(data))
+        self.check(result, error, id, f"write of {self.name_at(addr)}", write_addr=addr)
+
+    def sync_write_bytes(self, ids: Sequence[int], addr: int, data: np.ndarray) -> None:
+        n, size = data.shape
+        param = np.empty((n, 1 + size), np.uint8)
+        param[:, 0] = ids
+        param[:, 1:] = data
+        with self._txn():
+            result = self.ph.syncWriteTxOnly(self.h, addr, size, param.ravel().tolist(), n * (1 + size))
+        if result != self.sdk.COMM_SUCCESS:
+            raise self.comm_fail(result, ids[0], f"sync write of {self.name_at(addr)}")
+
+    def sync_read_bytes(self, ids: Sequence[int], addr: int, size: int) -> np.ndarray:
+        with self._txn():
+            result = self.sync_read_tx(ids, addr, size)
+            if result != self.sdk.COMM_SUCCESS:
+                raise self.comm_fail(result, ids[0], f"sync read of {self.name_at(addr)}")
+            got = self.collect(ids, {i: size for i in ids})
+        return self.assemble(ids, got, size, f"sync read of {self.name_at(addr)}")
+
+    def sync_read_tx(self, ids, addr, size) -> int:
+        return self.ph.syncReadTx(self.h, addr, size, list(ids), len(ids))
+
+    def collect(self, ids: Sequence[int], sizes: dict[int, int]) -> dict[int, bytes]:
+        """Status packets of a group read, by id, until all came or the group's deadline passed.
+
+        The SDK's group readers stop at the first silent id and drop the replies after it; reading every packet
+        that does arrive is what lets a silent servo be named while the others' values survive.
+        """
+        got: dict[int, bytes] = {}
+        n = len(ids)
+        while len(got) < n:
+            pkt, result = self.rx_packet()
+            if result != self.sdk.COMM_SUCCESS:
+                break
+            pid = pkt[self.pkt_id]
+            if pid in sizes and pid not in got:
+                got[pid] = bytes(pkt[self.pkt_data:self.pkt_data + sizes[pid]])
+                self.status(pid, pkt[self.pkt_error], "group read")
+        return got
+
+    def rx_packet(self):
+        return self.ph.rxPacket(self.h)
+
+    def assemble(self, ids, got: dict[int, bytes], size: int, what: str) -> np.ndarray:
+        missing = [i for i in ids if i not in got]
+        if missing:
+            raise NoReply(f"no status packet from ID{'s' if len(missing) > 1 else ''} "
+                          f"{', '.join(map(str, missing))} of {len(ids)} in the {what} on {self.port}: check "
+                          "their power, cables and IDs (marionette scan)", missing, got)
+        return np.frombuffer(b"".join(got[i] for i in ids), np.uint8).reshape(len(ids), size)
+
+    def close(self) -> None:
+        with self.lock:
+            if not self.closed and self.h.is_open:
+                try:
+                    self.h.closePort()
+                except Exception:
+                    pass
+            self.closed = True
+
+
+FEETECH_GLOBAL = threading.RLock()
