@@ -91,7 +91,7 @@ def _parse_joint(tk: _Tokens, name: str, parent: int, joints: list, line: int):
                 if ch not in _ROT and ch not in _POS:
                     if ch in ("JOINT", "End", "}", "OFFSET", "CHANNELS"):
                         raise RigError(f"joint {name}: CHANNELS says {count} but lists {len(j.channels)}",
-                                       tk.path, cn)
+                                       tk.path, n)
                     raise RigError(f"joint {name}: unknown channel {ch!r}", tk.path, cn)
                 j.channels.append(ch)
             rot = [c for c in j.channels if c in _ROT]

@@ -65,6 +65,8 @@ class Skeleton:
             bad = self.names[int(np.argwhere(self.lower > self.upper)[0, 0])]
             raise RigError(f"joint {bad}: lower limit above upper limit")
         self._index = {n: i for i, n in enumerate(self.names)}
+        # 2.0 and 1.x names find each other whichever of the two the skeleton was written with
+        self._canonical = {hanim.canonical(n): i for i, n in enumerate(self.names)}
 
     # --- lookup -------------------------------------------------------------------------------------------
     def __len__(self) -> int:
@@ -76,7 +78,7 @@ class Skeleton:
     def _lookup(self, name: str):
         i = self._index.get(name)
         if i is None:
-            i = self._index.get(hanim.canonical(name))
+            i = self._canonical.get(hanim.canonical(name))
         return i
 
     def index(self, name: str) -> int:

@@ -1,0 +1,115 @@
+"""The seed XML skeleton format and X3D HAnimHumanoid: round trips, real-looking files, and bad input."""
+import numpy as np
+import pytest
+
+from rig import RigError, humanoid
+from rig.formats import read_clip, read_skeleton, write_clip
+from rig.seedxml import write_seed_xml
+from rig.skin import Skin
+from rig.x3d import read_x3d_with_skin, write_x3d
+
+
+def _same_skeleton(a, b):
+    idx = b.indices(a.names)
+    assert [b.names[i] for i in idx] == a.names
+    assert [a.names[p] if p >= 0 else None for p in a.parents] == \
+        [b.names[b.parents[i]] if b.parents[i] >= 0 else None for i in idx]
+    assert np.allclose(b.centers[idx], a.centers, atol=1e-9)
+    assert np.allclose(b.lower[idx], a.lower, atol=1e-8) and np.allclose(b.upper[idx], a.upper, atol=1e-8)
+    sa = {s.name: p for s, p in zip(a.sites, a.site_positions())}
+    sb = {s.name: p for s, p in zip(b.sites, b.site_positions())}
+    assert sa.keys() == sb.keys() and all(np.allclose(sa[k], sb[k], atol=1e-9) for k in sa)
+
+
+@pytest.mark.parametrize("ext", ["xml", "x3d", "bvh"])
+def test_skeleton_round_trips_through_every_format(tmp_path, ext):
+    s = humanoid(2)
+    write_clip(read_clip_from(s), tmp_path / f"s.{ext}")
+    back = read_skeleton(tmp_path / f"s.{ext}")
+    if ext == "bvh":  # BVH has no limits or segments; joints and centres survive
+        idx = back.indices(s.names)
+        assert np.allclose(back.centers[idx], s.centers)
+    else:
+        _same_skeleton(s, back)
+        assert back.segments[back.index("l_knee")] == "l_calf"
+
+
+def read_clip_from(s):
+    from rig import Clip
+    return Clip.rest(s)
+
+
+def test_x3d_uses_hanim_def_names_and_keeps_skin_weights(tmp_path):
+    s = humanoid(1)
+    v = np.array([[0.1, 0.5, 0.0], [0.1, 0.45, 0.02], [0.12, 0.48, 0.0], [0.2, 1.2, 0.0]])
+    skin = Skin(v, [[0, 1, 2], [0, 2, 3]], [[s.index("l_knee"), s.index("l_hip"), 0, 0]] * 3 +
+                [[s.index("l_elbow"), 0, 0, 0]], [[0.7, 0.3, 0, 0]] * 3 + [[1.0, 0, 0, 0]])
+    write_x3d(s, tmp_path / "h.x3d", skin)
+    text = (tmp_path / "h.x3d").read_text()
+    assert 'DEF="hanim_loa1_l_knee"' in text and 'USE="hanim_loa1_l_knee"' in text
+    back, bskin = read_x3d_with_skin(tmp_path / "h.x3d")
+    _same_skeleton(s, back)
+    assert np.allclose(bskin.vertices, v) and bskin.faces.tolist() == [[0, 1, 2], [0, 2, 3]]
+    w = {(back.names[j], round(x, 6)) for j, x in zip(bskin.joints[0], bskin.weights[0]) if x > 0}
+    assert w == {("l_knee", 0.7), ("l_hip", 0.3)}
+
+
+HAND_WRITTEN_X3D = """<?xml version="1.0" encoding="UTF-8"?>
+<X3D profile="Immersive" version="3.3"><Scene>
+<HAnimHumanoid DEF="Kid" name="Kid" version="2.0">
+  <HAnimJoint containerField="skeleton" DEF="Kid_HumanoidRoot" name="HumanoidRoot" center="0 0.6 0">
+    <HAnimSegment DEF="Kid_sacrum" name="sacrum"><Transform><Shape/></Transform></HAnimSegment>
+    <HAnimJoint DEF="Kid_l_hip" name="l_hip" center="0.07 0.6 0" llimit="-2 -0.5 -0.5" ulimit="0.5 0.5 0.8">
+      <HAnimJoint DEF="Kid_l_knee" name="l_knee" center="0.07 0.32 0">
+        <HAnimJoint DEF="Kid_l_ankle" name="l_ankle" center="0.07 0.05 0">
+          <HAnimSegment name="l_talus"><HAnimSite DEF="Kid_l_heel" name="l_heel" translation="0.07 0 -0.04"/></HAnimSegment>
+        </HAnimJoint>
+      </HAnimJoint>
+    </HAnimJoint>
+  </HAnimJoint>
+  <HAnimJoint USE="Kid_HumanoidRoot" containerField="joints"/>
+</HAnimHumanoid></Scene></X3D>
+"""
+
+
+def test_hand_written_x3d_with_1x_names(tmp_path):
+    (tmp_path / "kid.x3d").write_text(HAND_WRITTEN_X3D)
+    s = read_skeleton(tmp_path / "kid.x3d")
+    assert s.names == ["HumanoidRoot", "l_hip", "l_knee", "l_ankle"]
+    assert s.index("humanoid_root") == 0 and s.index("l_talocrural") == 3
+    assert np.allclose(s.lower[1], [-2, -0.5, -0.5])
+    assert np.allclose(s.site_positions()[0], [0.07, 0, -0.04])
+
+
+@pytest.mark.parametrize("name, text, line, words", [
+    ("broken.xml", "<Humanoid name=\"x\">\n  <Joint name=\"root\" center=\"0 1 0\">\n  </Segment>\n</Humanoid>\n", 3,
+     "malformed XML: mismatched tag"),
+    ("nocenter.xml", '<Humanoid name="x">\n  <Joint name="root">\n  </Joint>\n</Humanoid>\n', 2, "has no center"),
+    ("short.xml", '<Humanoid>\n<Joint name="root"\n center="0 1">\n</Joint>\n</Humanoid>\n', 2,
+     "center needs 3 numbers"),
+    ("bogus.xml", '<Humanoid>\n<Joint name="root" center="0 1 0">\n<Bone/>\n</Joint>\n</Humanoid>\n', 3,
+     "unknown element <Bone>"),
+    ("nohum.x3d", '<X3D>\n<Scene/>\n</X3D>\n', 1, "no <HAnimHumanoid>"),
+    ("weights.x3d", '<X3D><Scene>\n<HAnimHumanoid name="h">\n<HAnimJoint name="r" center="0 0 0"\n'
+                    ' skinCoordIndex="0 1" skinCoordWeight="1"/>\n</HAnimHumanoid></Scene></X3D>', 3,
+     "2 skinCoordIndex values but 1 skinCoordWeight"),
+])
+def test_bad_body_files_name_file_line_and_problem(tmp_path, name, text, line, words):
+    (tmp_path / name).write_text(text)
+    with pytest.raises(RigError, match=words) as e:
+        read_skeleton(tmp_path / name)
+    assert e.value.file.endswith(name) and e.value.line == line
+
+
+def test_missing_files_and_unknown_extensions(tmp_path):
+    for f in ("gone.xml", "gone.x3d", "gone.bvh"):
+        with pytest.raises(RigError, match="no such file"):
+            read_clip(tmp_path / f)
+    with pytest.raises(RigError, match="unknown file type '.fbx'"):
+        read_skeleton(tmp_path / "a.fbx")
+
+
+def test_seed_xml_reads_what_the_seed_describes(tmp_path):
+    write_seed_xml(humanoid(1), tmp_path / "loa1.xml")
+    text = (tmp_path / "loa1.xml").read_text()
+    assert text.count("<Joint ") == 18 and '<Segment name="l_thigh">' in text

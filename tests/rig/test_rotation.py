@@ -1,0 +1,83 @@
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from rig.rotation import (euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_from_axis_angle, quat_from_euler,
+                          quat_mul, quat_rotate, quat_slerp, quat_to_axis_angle, quat_to_euler, quat_to_matrix)
+
+ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
+angles = arrays(np.float64, (8, 3), elements=st.floats(-np.pi, np.pi, allow_nan=False))
+quats = arrays(np.float64, (8, 4), elements=st.floats(-1, 1, allow_nan=False)).filter(
+    lambda q: np.all(np.linalg.norm(q, axis=-1) > 1e-3))
+
+
+def _rx(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
+
+
+def _ry(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+
+
+def _rz(a):
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
+
+
+def test_intrinsic_order_means_left_to_right_product():
+    a = (0.3, -0.7, 1.1)
+    assert np.allclose(euler_to_matrix(a, "ZYX"), _rz(0.3) @ _ry(-0.7) @ _rx(1.1))
+    assert np.allclose(euler_to_matrix(a, "XYZ"), _rx(0.3) @ _ry(-0.7) @ _rz(1.1))
+    assert np.allclose(euler_to_matrix(a, "YXZ"), _ry(0.3) @ _rx(-0.7) @ _rz(1.1))
+
+
+@settings(max_examples=60, deadline=None)
+@given(angles, st.sampled_from(ORDERS))
+def test_euler_round_trip_gives_the_same_rotation(a, order):
+    m = euler_to_matrix(a, order)
+    back = matrix_to_euler(m, order)
+    assert np.allclose(euler_to_matrix(back, order), m, atol=1e-9)
+    assert np.allclose(quat_to_matrix(quat_from_euler(a, order)), m, atol=1e-12)
+    assert np.allclose(euler_to_matrix(quat_to_euler(quat_from_euler(a, order), order), order), m, atol=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(quats)
+def test_quaternion_matrix_round_trip(q):
+    m = quat_to_matrix(q)
+    assert np.allclose(m @ np.swapaxes(m, -1, -2), np.eye(3), atol=1e-12)
+    assert np.allclose(quat_to_matrix(matrix_to_quat(m)), m, atol=1e-12)
+
+
+def test_half_turns_survive_matrix_to_quaternion():
+    axes = np.random.default_rng(0).normal(size=(500, 3))
+    q = quat_from_axis_angle(axes, np.full(500, np.pi))
+    assert np.allclose(quat_to_matrix(matrix_to_quat(quat_to_matrix(q))), quat_to_matrix(q), atol=1e-12)
+
+
+def test_gimbal_lock_still_reproduces_the_rotation():
+    for order in ORDERS:
+        a = np.array([0.4, np.pi / 2, -0.2])
+        m = euler_to_matrix(a, order)
+        assert np.allclose(euler_to_matrix(matrix_to_euler(m, order), order), m, atol=1e-9)
+
+
+def test_products_and_vector_rotation_agree_with_matrices():
+    rng = np.random.default_rng(1)
+    a, b = rng.normal(size=(2, 50, 4))
+    v = rng.normal(size=(50, 3))
+    assert np.allclose(quat_to_matrix(quat_mul(a, b)), quat_to_matrix(a) @ quat_to_matrix(b))
+    assert np.allclose(quat_rotate(a, v), np.einsum("nij,nj->ni", quat_to_matrix(a), v))
+
+
+def test_slerp_moves_at_constant_angular_rate():
+    a = quat_from_axis_angle([0, 1, 0], 0.0)
+    b = quat_from_axis_angle([0, 1, 0], 2.0)
+    t = np.linspace(0, 1, 5)
+    axis, ang = quat_to_axis_angle(quat_slerp(a, b, t))
+    assert np.allclose(ang, 2.0 * t)
+    # the shorter arc: -b is the same rotation
+    assert np.allclose(quat_to_matrix(quat_slerp(a, -b, 0.5)), quat_to_matrix(quat_from_axis_angle([0, 1, 0], 1.0)))
