@@ -34,20 +34,24 @@ def world_rotations_translations(skeleton: Skeleton, rotations, root_position=No
     if single:
         r = r[None]
     f = r.shape[0]
-    local = _as_matrices(r, (f, j))
+    # joint-major layout: each joint's batch of frames is contiguous, so every step is one dense matmul
+    local = np.ascontiguousarray(np.swapaxes(_as_matrices(r, (f, j)), 0, 1))
     if offsets is None:
-        off = np.broadcast_to(skeleton.offsets, (f, j, 3))
+        off = np.broadcast_to(skeleton.offsets[:, None, :, None], (j, f, 3, 1))
     else:
-        off = np.asarray(offsets, float).reshape(f, j, 3)
-    wr = np.empty((f, j, 3, 3))
-    wt = np.empty((f, j, 3))
-    wr[:, 0] = local[:, 0]
-    wt[:, 0] = off[:, 0] if root_position is None else np.asarray(root_position, float).reshape(f, 3)
+        off = np.swapaxes(np.asarray(offsets, float).reshape(f, j, 3), 0, 1)[..., None]
+    wr = np.empty((j, f, 3, 3))
+    wt = np.empty((j, f, 3, 1))
+    wr[0] = local[0]
+    wt[0] = off[0] if root_position is None else np.asarray(root_position, float).reshape(f, 3, 1)
     parents = skeleton.parents
     for i in range(1, j):
         p = parents[i]
-        wt[:, i] = wt[:, p] + np.einsum("fab,fb->fa", wr[:, p], off[:, i])
-        wr[:, i] = wr[:, p] @ local[:, i]
+        np.matmul(wr[p], off[i], out=wt[i])
+        wt[i] += wt[p]
+        np.matmul(wr[p], local[i], out=wr[i])
+    wr = np.swapaxes(wr, 0, 1)
+    wt = np.swapaxes(wt[..., 0], 0, 1)
     return wr, wt
 
 
