@@ -1,0 +1,104 @@
+"""A pseudo-terminal endpoint: the simulated bus behind a ``/dev/pts/N`` path that any program opens like a port.
+
+The serving loop reads host bytes from the master side, hands them to the :class:`~.bus.SimBus` and writes the
+replies back when the wire says they have arrived. The slave fd stays open for the endpoint's whole life: when the
+last slave fd closes, the master's reads fail with EIO between one client and the next.
+
+    with PtyEndpoint(SimBus("dynamixel2", "xl430-w250", "1-20")) as ep:
+        handler = dynamixel_sdk.PortHandler(ep.path)   # unmodified SDK
+"""
+from __future__ import annotations
+
+import errno
+import os
+import select
+import threading
+import time
+import tty
+
+from ..errors import BusError
+
+
+class PtyEndpoint:
+    def __init__(self, bus):
+        self.bus = bus
+        self.master, self.slave = os.openpty()
+        tty.setraw(self.slave)
+        tty.setraw(self.master)
+        self.path = os.ttyname(self.slave)
+        os.set_blocking(self.master, False)
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._wake_r, self._wake_w = os.pipe()
+
+    def start(self) -> "PtyEndpoint":
+        """Serve from a daemon thread; returns self."""
+        if self._thread is None:
+            self._thread = threading.Thread(target=self.serve_forever, name=f"sim-pty {self.path}", daemon=True)
+            self._thread.start()
+        return self
+
+    def serve_forever(self, stop: threading.Event | None = None) -> None:
+        """Serve until :meth:`stop` (or ``stop`` is set)."""
+        stop = stop or self._stop
+        bus, master, wire_clock = self.bus, self.master, self.bus.wire.clock
+        while not stop.is_set() and not self._stop.is_set():
+            nxt = bus.next_arrival()
+            timeout = 0.2 if nxt is None else max(0.0, nxt - wire_clock())
+            try:
+                ready, _, _ = select.select([master, self._wake_r], [], [], timeout)
+            except (OSError, ValueError):
+                return
+            if master in ready:
+                try:
+                    data = os.read(master, 65536)
+                except BlockingIOError:
+                    data = b""
+                except OSError as e:
+                    if e.errno == errno.EIO:   # no client has the slave open right now
+                        time.sleep(0.01)
+                        continue
+                    raise
+                if data:
+                    bus.write(data)
+            out = bus.read()
+            while out:
+                try:
+                    n = os.write(master, out)
+                except BlockingIOError:
+                    select.select([], [master], [], 0.05)
+                    continue
+                out = out[n:]
+
+    def stop(self) -> None:
+        self._stop.set()
+        try:
+            os.write(self._wake_w, b"x")
+        except OSError:
+            pass
+        if self._thread is not None and self._thread is not threading.current_thread():
+            self._thread.join(timeout=2.0)
+        self._thread = None
+
+    def close(self) -> None:
+        """Stop serving and close the pty (clients then see the port vanish)."""
+        self.stop()
+        for fd in (self.master, self.slave, self._wake_r, self._wake_w):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+    def __enter__(self) -> "PtyEndpoint":
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+
+def open_pty(bus) -> PtyEndpoint:
+    """Start a pty endpoint for ``bus``; raises BusError when this system has no pseudo-terminals."""
+    try:
+        return PtyEndpoint(bus).start()
+    except OSError as e:
+        raise BusError(f"cannot open a pseudo-terminal for the simulated bus: {e}") from None
