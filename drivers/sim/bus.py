@@ -23,7 +23,7 @@ from typing import Iterable
 from ..errors import BusError
 from ..models import PROTOCOLS, get_model
 from .faults import Faults
-from .servo import SimServo
+from .servo import CONTROL_PERIOD, SimServo
 from .wire import Wire
 
 
@@ -87,6 +87,7 @@ class SimBus:
         self.unplugged: set[int] = set()       # indexes into self.servos
         self._rx = bytearray()
         self._index: dict[int, list[SimServo]] | None = None
+        self._stepped = -float("inf")
         self.stats = {"packets": 0, "replies": 0, "noise_bytes": 0, "dropped": 0, "corrupted": 0, "late": 0,
                       "garbled": 0, "unheard": 0}
         for i in parse_ids(ids):
@@ -164,6 +165,9 @@ class SimBus:
     def step(self, now: float | None = None) -> None:
         """Advance every servo's physics to ``now`` (default: the bus clock)."""
         now = self.clock() if now is None else now
+        if now - self._stepped < CONTROL_PERIOD:
+            return   # servos update at their control rate; every packet in between sees the same state
+        self._stepped = now
         with self.lock:
             for k, s in enumerate(self.servos):
                 if k not in self.unplugged:

@@ -87,6 +87,7 @@ class SimServo:
         self.pending: tuple[int, bytes] | None = None   # reg write waiting for ACTION
         self._ticks_per_rad = model.ticks_per_rev / (2 * math.pi)
         self.shaft = float(model.center)
+        self._cfg = self._geo = None
         self.power_on()
 
     # --- registers ------------------------------------------------------------------------------------------------
@@ -103,6 +104,7 @@ class SimServo:
         enc = self.model.family.signed.get(name)
         if enc:
             value = encode_signed(int(value), enc, r.size)
+        self._cfg = self._geo = None
         self.mem[r.addr:r.addr + r.size] = (int(value) & ((1 << (8 * r.size)) - 1)).to_bytes(
             r.size, "little" if self.little else "big")
 
@@ -166,6 +168,8 @@ class SimServo:
             return RANGE
         was_torque = self.torque
         self.mem[addr:end] = data
+        if not (addr == goal and end == goal + self._regs["Goal_Position"].size):
+            self._cfg = self._geo = None
         if addr <= a["ID"] < end or addr <= a["Baud_Rate"] < end:
             self.on_readdress()
         if eeprom and not (self.eeprom_rule == "volatile_when_locked" and self.get("Lock")):
@@ -181,24 +185,37 @@ class SimServo:
         return OK
 
     def _check_goal(self, addr: int, data: bytes) -> str | None:
+        """X series in position mode and AX refuse a goal outside the position limits (Data Limit / Angle error)."""
         if self.family != "x" and self.family != "ax":
             return None
         r = self._regs["Goal_Position"]
-        probe = bytearray(self.mem[r.addr:r.addr + r.size])
-        lo, hi = max(addr, r.addr), min(addr + len(data), r.addr + r.size)
-        probe[lo - r.addr:hi - r.addr] = data[lo - addr:hi - addr]
-        if self.family == "x":
-            if self.mem[self.a["Operating_Mode"]] != 3:
-                return None
-            goal = decode_signed(int.from_bytes(probe, "little"), ("twos", 32), 4)
-            if not self.get("Min_Position_Limit") <= goal <= self.get("Max_Position_Limit"):
-                return LIMIT
+        if addr == r.addr and len(data) == r.size:
+            probe = data
         else:
-            goal = int.from_bytes(probe, "little")
-            cw, ccw = self.get("CW_Angle_Limit"), self.get("CCW_Angle_Limit")
-            if (cw or ccw) and not cw <= goal <= ccw:
-                return LIMIT
-        return None
+            probe = bytearray(self.mem[r.addr:r.addr + r.size])
+            lo, hi = max(addr, r.addr), min(addr + len(data), r.addr + r.size)
+            probe[lo - r.addr:hi - r.addr] = data[lo - addr:hi - addr]
+        _, _, lo, hi, mode = self._geo or self._geometry()
+        if self.family == "x":
+            if mode != 3:
+                return None
+            goal = int.from_bytes(probe, "little", signed=True)
+            return LIMIT if not lo <= goal <= hi else None
+        goal = int.from_bytes(probe, "little")
+        return LIMIT if (lo or hi) and not lo <= goal <= hi else None
+
+    def _geometry(self) -> tuple:
+        """(direction, homing offset, lower limit, upper limit, operating mode), decoded once per table change."""
+        fam = self.family
+        direction = -1.0 if fam == "x" and self.mem[self.a["Drive_Mode"]] & 1 else 1.0
+        offset = self.get("Homing_Offset") if "Homing_Offset" in self.a else 0
+        if fam == "ax":
+            lo, hi = self.get("CW_Angle_Limit"), self.get("CCW_Angle_Limit")
+        else:
+            lo, hi = self.get("Min_Position_Limit"), self.get("Max_Position_Limit")
+        mode = self.mem[self.a["Operating_Mode"]] if "Operating_Mode" in self.a else 0
+        self._geo = (direction, offset, lo, hi, mode)
+        return self._geo
 
     # --- power ----------------------------------------------------------------------------------------------------
     def power_on(self) -> None:
@@ -206,6 +223,7 @@ class SimServo:
         self.mem[:] = self.factory
         self.mem[:self.eeprom_end] = self.persisted
         self._alarms = 0
+        self._cfg = self._geo = None
         self.on_readdress()
         self._overload_for = 0.0
         self.pending = None
@@ -232,12 +250,10 @@ class SimServo:
 
     # --- geometry -------------------------------------------------------------------------------------------------
     def _direction(self) -> float:
-        if self.family == "x" and self.mem[self.a["Drive_Mode"]] & 1:
-            return -1.0
-        return 1.0
+        return (self._geo or self._geometry())[0]
 
     def _offset(self) -> int:
-        return self.get("Homing_Offset") if "Homing_Offset" in self.a else 0
+        return (self._geo or self._geometry())[1]
 
     def present_ticks(self) -> float:
         """Present Position as the servo reports it (homing offset and direction applied), float ticks."""
@@ -249,16 +265,14 @@ class SimServo:
         return self.shaft
 
     def _goal_to_shaft(self, goal: int) -> float:
+        direction, offset, lo, hi, _ = self._geo or self._geometry()
         if self.family == "x":
             c = self.model.center
-            return self._direction() * (goal - self._offset() - c) + c
+            return direction * (goal - offset - c) + c
         if self.family == "sts":
-            lo, hi = self.get("Min_Position_Limit"), self.get("Max_Position_Limit")
             if lo or hi != 4095:
                 goal = min(max(goal, lo), hi)
-            return float((goal + self._offset()) % 4096)
-        lo, hi = (self.get("CW_Angle_Limit"), self.get("CCW_Angle_Limit")) if self.family == "ax" else (
-            self.get("Min_Position_Limit"), self.get("Max_Position_Limit"))
+            return float((goal + offset) % 4096)
         return float(min(max(goal, lo), hi) if (lo or hi) else goal)
 
     def _retarget(self) -> None:
@@ -275,20 +289,21 @@ class SimServo:
         return self.mem[self.a[self.shutdown_reg]]
 
     # --- physics --------------------------------------------------------------------------------------------------
-    def _limits(self, volts: float) -> tuple[float, float]:
-        """(max speed ticks/s, max acceleration ticks/s^2 or inf) from the motor and the profile registers."""
+    def _config(self) -> tuple:
+        """Settings the physics reads every step, decoded once per change of the control table."""
         m, u = self.model, self.model.units
-        vmax = m.no_load_speed * max(volts, 0.0) / m.nominal_voltage * self._ticks_per_rad
         if self.family == "x":
             pv, pa = self.get("Profile_Velocity"), self.get("Profile_Acceleration")
         elif self.family == "ax":
             pv, pa = self.get("Moving_Speed") & 0x3FF, 0
         else:
             pv, pa = abs(self.get("Goal_Velocity")), self.mem[self.a["Acceleration"]]
-        if pv:
-            vmax = min(vmax, pv * u["velocity"] * self._ticks_per_rad)
+        vprof = pv * u["velocity"] * self._ticks_per_rad if pv else math.inf
         amax = pa * u["acceleration"] * self._ticks_per_rad if pa and "acceleration" in u else math.inf
-        return vmax, amax
+        uv = u["voltage"]
+        self._cfg = (vprof, amax, self.get(self.temp_limit_reg), self.get("Min_Voltage_Limit") * uv,
+                     self.get("Max_Voltage_Limit") * uv, m.no_load_speed / m.nominal_voltage * self._ticks_per_rad)
+        return self._cfg
 
     def step(self, now: float | None = None, force: bool = False) -> None:
         """Advance the servo to ``now`` (default: its clock) and refresh the Present registers."""
@@ -299,31 +314,14 @@ class SimServo:
         self.last = now
         if dt <= 0:
             return
+        vprof, amax, temp_limit, vmin, vmax_lim, speed_per_volt = self._cfg or self._config()
         volts = self.supply()
-        n = max(1, min(5000, math.ceil(dt / MAX_SUBSTEP)))
-        h = dt / n
-        stall = self.model.stall_torque * max(volts, 1e-6) / self.model.nominal_voltage
-        limit = self.get(self.temp_limit_reg)
         start = self.shaft
         if self.torque:
-            vmax, amax = self._limits(volts)
+            stall = self.model.stall_torque * max(volts, 1e-6) / self.model.nominal_voltage
             frac = self.external_torque / stall
-            # An opposing torque slows the motor along its torque-speed line; at stall it stops.
-            for _ in range(n):
-                err = self.target - self.shaft
-                if amax == math.inf:
-                    v = max(-vmax, min(vmax, err / FIRST_ORDER_TAU))
-                else:
-                    vd = math.copysign(min(vmax, math.sqrt(2.0 * amax * abs(err))), err)
-                    dv = max(-amax * h, min(amax * h, vd - self.vel))
-                    v = self.vel + dv
-                if v and frac * v < 0:
-                    v *= max(0.0, 1.0 - abs(frac))
-                self.vel = v
-                nxt = self.shaft + v * h
-                if (self.target - nxt) * err <= 0:      # would pass the goal: arrive instead
-                    nxt, self.vel = self.target, 0.0
-                self.shaft = nxt
+            if self.shaft != self.target or self.vel:
+                self._move(dt, min(vprof, speed_per_volt * max(volts, 0.0)), amax, frac)
             self.load = max(-2.0, min(2.0, -frac))
             if abs(frac) >= 1.0:
                 self._overload_for += dt
@@ -338,11 +336,11 @@ class SimServo:
             self.load = 0.0
         if self.family in ("ax", "scs"):
             self.shaft = min(max(self.shaft, 0.0), float(self.model.max_tick))
-        heat = THERMAL_RISE * self.load * self.load
-        self.temperature += (AMBIENT + heat - self.temperature) * (1.0 - math.exp(-dt / THERMAL_TAU))
-        if self.temperature >= limit:
+        target_temp = AMBIENT + THERMAL_RISE * self.load * self.load
+        if abs(target_temp - self.temperature) > 1e-3:
+            self.temperature += (target_temp - self.temperature) * (1.0 - math.exp(-dt / THERMAL_TAU))
+        if self.temperature >= temp_limit:
             self._alarms |= self.errbits["overheat"]
-        vmin, vmax_lim = self._voltage_limits()
         if not vmin <= volts <= vmax_lim:
             self._alarms |= self.errbits["voltage"]
         elif self.family != "x":
@@ -352,9 +350,30 @@ class SimServo:
             self.vel = 0.0
         self._present()
 
-    def _voltage_limits(self) -> tuple[float, float]:
-        u = self.model.units["voltage"]
-        return self.get("Min_Voltage_Limit") * u, self.get("Max_Voltage_Limit") * u
+    def _move(self, dt: float, vmax: float, amax: float, frac: float) -> None:
+        """Integrate position control over ``dt`` s: trapezoid (finite ``amax``) or first order; ``frac`` is the
+        external torque as a fraction of stall, which slows motion against it along the torque-speed line."""
+        n = max(1, min(5000, math.ceil(dt / MAX_SUBSTEP)))
+        h = dt / n
+        target, x, vel = self.target, self.shaft, self.vel
+        drag = max(0.0, 1.0 - abs(frac))
+        for _ in range(n):
+            err = target - x
+            if amax == math.inf:
+                v = max(-vmax, min(vmax, err / FIRST_ORDER_TAU))
+            else:
+                vd = math.copysign(min(vmax, math.sqrt(2.0 * amax * abs(err))), err)
+                v = vel + max(-amax * h, min(amax * h, vd - vel))
+            if v and frac * v < 0:
+                v *= drag
+            vel = v
+            nxt = x + v * h
+            if (target - nxt) * err <= 0:      # would pass the goal: arrive instead
+                nxt, vel = target, 0.0
+            x = nxt
+            if vel == 0.0 and x == target:
+                break
+        self.shaft, self.vel = x, vel
 
     def _present(self) -> None:
         """Write the Present registers from the physical state."""
