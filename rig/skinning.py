@@ -29,8 +29,9 @@ def lbs(vertices, joints, weights, matrices, normals=None):
     w = np.asarray(weights, float)
     j = np.asarray(joints, np.int64)
     # blended 3x4 per vertex: sum_k w_k M[j_k]; (F, V, 3, 4)
-    blend = np.einsum("vk,fvkab->fvab", w, m[:, j, :3, :])
-    pos = np.einsum("fvab,vb->fva", blend[..., :3], v) + blend[..., 3]
+    mj = m[:, :, :3, :][:, j]                                        # (F, V, 4, 3, 4)
+    blend = (w[None, :, :, None, None] * mj).sum(axis=2)
+    pos = np.einsum("fvab,vb->fva", blend[..., :3], v, optimize=True) + blend[..., 3]
     out = pos[0] if single else pos
     if normals is None:
         return out

@@ -1,0 +1,253 @@
+"""The GPU side of the preview: the skinned body (linear blend or dual-quaternion skinning in the vertex shader),
+its shadow on a gridded floor, and overlay lines, drawn offscreen into an RGB image.
+
+Bone matrices go to a uniform block at binding 1 and their dual quaternions to binding 2 (pyglet, under
+moderngl-window, reserves binding 0). Up to 256 bones fit a 16 KB block, the portable minimum.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import moderngl
+import numpy as np
+
+from rig.skinning import matrices_to_dual_quats, vertex_normals
+
+from .camera import OrbitCamera
+from .context import create_context
+from .errors import ViewerError
+
+MAX_BONES = 256
+_SHADERS = Path(__file__).parent / "shaders"
+SKIN_COLOR = (0.86, 0.66, 0.55)
+BACKGROUND = (0.93, 0.94, 0.96)
+LIGHT = np.array([0.45, 0.85, 0.55]) / np.linalg.norm([0.45, 0.85, 0.55])
+
+
+def _src(*names: str) -> str:
+    return "#version 330\n" + "\n".join((_SHADERS / n).read_text() for n in names)
+
+
+def _plain(name: str) -> str:
+    return (_SHADERS / name).read_text()
+
+
+def shadow_matrix(light=LIGHT, height: float = 0.002) -> np.ndarray:
+    """Projects points along ``light`` onto the plane y = height (a planar shadow)."""
+    lx, ly, lz = light
+    m = np.eye(4)
+    m[0, 1], m[1, 1], m[2, 1] = -lx / ly, 0.0, -lz / ly
+    m[1, 3] = height
+    return m
+
+
+def _mat(m) -> bytes:
+    return np.ascontiguousarray(np.asarray(m, float).T, dtype="f4").tobytes()
+
+
+@dataclass
+class Lines:
+    """Overlay geometry: ``segments`` (N, 2, 3) world points, ``colors`` (N, 4) or one (4,) RGBA in 0..1,
+    ``width`` in pixels; ``on_top`` draws it through the body (the skeleton x-ray)."""
+
+    segments: np.ndarray
+    colors: np.ndarray
+    width: float = 2.0
+    on_top: bool = False
+    points: bool = False
+
+
+@dataclass
+class FrameState:
+    """What one frame shows: skinning matrices (J, 4, 4), muscle offsets (V, 3) in the rest frame or None,
+    and overlay lines."""
+
+    matrices: np.ndarray
+    offsets: np.ndarray | None = None
+    overlays: list[Lines] = field(default_factory=list)
+
+
+class Renderer:
+    """Draws one skin at ``size`` = (w, h) pixels; ``method`` "lbs" or "dqs"; ``samples`` MSAA samples."""
+
+    def __init__(self, skin, size=(640, 480), method: str = "lbs", ctx: moderngl.Context | None = None,
+                 samples: int = 4, color=SKIN_COLOR):
+        if skin.skeleton is not None and len(skin.skeleton) > MAX_BONES:
+            raise ViewerError(f"skin has {len(skin.skeleton)} bones; the shader holds at most {MAX_BONES}")
+        if method not in ("lbs", "dqs"):
+            raise ViewerError(f"unknown skinning method {method!r} (lbs or dqs)")
+        self.ctx = ctx or create_context()
+        self.skin, self.size, self.method, self.color = skin, tuple(size), method, color
+        ctx = self.ctx
+        self.skin_prog = ctx.program(vertex_shader=_src("skinning.glsl", "skin.vert"),
+                                     fragment_shader=_plain("skin.frag"))
+        self.capture_prog = ctx.program(vertex_shader=_src("skinning.glsl", "capture.vert"),
+                                        varyings=["out_position", "out_normal"])
+        self.floor_prog = ctx.program(vertex_shader=_plain("floor.vert"), fragment_shader=_plain("floor.frag"))
+        self.line_prog = ctx.program(vertex_shader=_plain("lines.vert"), fragment_shader=_plain("lines.frag"))
+        for prog in (self.skin_prog, self.capture_prog):
+            for block, binding in (("Bones", 1), ("DualQuats", 2)):
+                if block in prog:
+                    prog[block].binding = binding
+        self.bones = ctx.buffer(reserve=MAX_BONES * 64, dynamic=True)
+        self.dquats = ctx.buffer(reserve=MAX_BONES * 32, dynamic=True)
+        v = skin.vertices
+        self.n_vertices = len(v)
+        self.vbo_pos = ctx.buffer(v.astype("f4").tobytes())
+        self.vbo_nrm = ctx.buffer(vertex_normals(v, skin.faces).astype("f4").tobytes())
+        self.vbo_off = ctx.buffer(reserve=max(len(v), 1) * 12, dynamic=True)
+        self.vbo_off.write(np.zeros((len(v), 3), "f4").tobytes())
+        self.vbo_jnt = ctx.buffer(skin.joints.astype("i4").tobytes())
+        self.vbo_wgt = ctx.buffer(skin.weights.astype("f4").tobytes())
+        self.ibo = ctx.buffer(skin.faces.astype("i4").tobytes())
+        content = [(self.vbo_pos, "3f", "in_position"), (self.vbo_nrm, "3f", "in_normal"),
+                   (self.vbo_off, "3f", "in_offset"), (self.vbo_jnt, "4i", "in_joints"),
+                   (self.vbo_wgt, "4f", "in_weights")]
+        self.skin_vao = ctx.vertex_array(self.skin_prog, content, index_buffer=self.ibo)
+        self.capture_vao = ctx.vertex_array(self.capture_prog, content)
+        quad = np.array([[-1, -1], [1, -1], [-1, 1], [1, 1]], "f4")
+        self.floor_vao = ctx.vertex_array(self.floor_prog, [(ctx.buffer(quad.tobytes()), "2f", "in_xz")])
+        self._line_buf = ctx.buffer(reserve=1 << 16, dynamic=True)
+        self._fbo = None
+        self._resolve = None
+        self.samples = samples
+
+    # --- targets ---------------------------------------------------------------------------------------------
+    def _targets(self):
+        if self._fbo is None:
+            w, h = self.size
+            samples = self.samples
+            while True:
+                try:
+                    self._fbo = self.ctx.framebuffer(self.ctx.renderbuffer((w, h), 4, samples=samples),
+                                                     self.ctx.depth_renderbuffer((w, h), samples=samples))
+                    break
+                except Exception:
+                    if samples == 0:
+                        raise ViewerError(f"cannot make a {w}x{h} render target") from None
+                    samples = 0
+            self._resolve = self._fbo if samples == 0 else self.ctx.framebuffer(
+                self.ctx.renderbuffer((w, h), 4))
+        return self._fbo, self._resolve
+
+    # --- uploads --------------------------------------------------------------------------------------------
+    def upload(self, matrices, offsets=None) -> None:
+        """Bone matrices (J, 4, 4) and optional rest-frame muscle offsets (V, 3)."""
+        m = np.asarray(matrices, float)
+        if m.shape[0] > MAX_BONES:
+            raise ViewerError(f"{m.shape[0]} bones; at most {MAX_BONES}")
+        self.bones.write(np.ascontiguousarray(m.transpose(0, 2, 1), dtype="f4").tobytes())
+        if self.method == "dqs":
+            self.dquats.write(matrices_to_dual_quats(m).astype("f4").tobytes())
+        if offsets is not None:
+            self.vbo_off.write(np.asarray(offsets, "f4").tobytes())
+        else:
+            self.vbo_off.write(np.zeros((self.n_vertices, 3), "f4").tobytes())
+        self.bones.bind_to_uniform_block(1)
+        self.dquats.bind_to_uniform_block(2)
+
+    def skin_on_gpu(self, matrices, offsets=None) -> tuple[np.ndarray, np.ndarray]:
+        """Skinned positions and normals (V, 3) computed by the vertex shader and read back (transform feedback)."""
+        self.upload(matrices, offsets)
+        self.capture_prog["u_method"].value = 0 if self.method == "lbs" else 1
+        out = self.ctx.buffer(reserve=self.n_vertices * 24)
+        self.capture_vao.transform(out, mode=moderngl.POINTS, vertices=self.n_vertices)
+        data = np.frombuffer(out.read(), "f4").reshape(self.n_vertices, 6)
+        out.release()
+        return data[:, :3].astype(float), data[:, 3:].astype(float)
+
+    # --- drawing --------------------------------------------------------------------------------------------
+    def render(self, state: FrameState, camera: OrbitCamera, floor_center=None) -> np.ndarray:
+        """The frame as an (h, w, 3) uint8 image, top row first."""
+        fbo, resolve = self._targets()
+        ctx = self.ctx
+        fbo.use()
+        ctx.viewport = (0, 0) + self.size
+        ctx.clear(*BACKGROUND, 1.0, depth=1.0)
+        vp = camera.view_proj(self.size)
+        self.upload(state.matrices, state.offsets)
+        # floor
+        ctx.enable(moderngl.DEPTH_TEST)
+        ctx.disable(moderngl.CULL_FACE)
+        centre = np.asarray(camera.target if floor_center is None else floor_center, float)
+        self.floor_prog["u_view_proj"].write(_mat(vp))
+        self.floor_prog["u_center"].value = (float(centre[0]), float(centre[2]))
+        self.floor_prog["u_extent"].value = float(max(6.0, 3 * camera.distance))
+        self.floor_vao.render(moderngl.TRIANGLE_STRIP)
+        # shadow, then the lit body
+        p = self.skin_prog
+        p["u_view_proj"].write(_mat(vp))
+        p["u_shadow"].write(_mat(shadow_matrix()))
+        p["u_method"].value = 0 if self.method == "lbs" else 1
+        p["u_eye"].value = tuple(float(x) for x in camera.eye)
+        p["u_color"].value = tuple(self.color)
+        ctx.enable(moderngl.BLEND)
+        ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
+        # an opaque shadow colour: overlapping shadow triangles cannot darken twice or flicker
+        p["u_shadow_color"].value = (0.58, 0.59, 0.62)
+        ctx.depth_func = "<="
+        p["u_pass"].value = 1
+        self.skin_vao.render(moderngl.TRIANGLES)
+        ctx.depth_func = "<"
+        p["u_pass"].value = 0
+        self.skin_vao.render(moderngl.TRIANGLES)
+        for layer in sorted(state.overlays, key=lambda lay: lay.on_top):
+            self._draw_lines(layer, vp)
+        ctx.disable(moderngl.BLEND)
+        if resolve is not fbo:
+            ctx.copy_framebuffer(resolve, fbo)
+        img = np.frombuffer(resolve.read(components=3), np.uint8).reshape(self.size[1], self.size[0], 3)
+        return img[::-1].copy()  # fbo.read is bottom-up
+
+    def _draw_lines(self, layer: Lines, vp) -> None:
+        seg = np.asarray(layer.segments, float).reshape(-1, 2, 3)
+        if len(seg) == 0:
+            return
+        col = np.broadcast_to(np.asarray(layer.colors, float).reshape(-1, 4), (len(seg), 4))
+        if layer.on_top:
+            self.ctx.disable(moderngl.DEPTH_TEST)
+        else:
+            self.ctx.enable(moderngl.DEPTH_TEST)
+        if layer.points:
+            pos, c, mode = seg[:, 0], col, moderngl.POINTS
+            self.ctx.enable(moderngl.PROGRAM_POINT_SIZE)
+            xyz = _to_ndc(pos, vp)
+        else:
+            xyz, c = _thick(seg, col, layer.width, vp, self.size)
+            mode = moderngl.TRIANGLES
+        ok = np.all(np.isfinite(xyz), axis=1)
+        data = np.hstack([xyz[ok], c[ok]]).astype("f4").tobytes()
+        if len(data) > self._line_buf.size:
+            self._line_buf.orphan(len(data))
+        self._line_buf.write(data)
+        vao = self.ctx.vertex_array(self.line_prog, [(self._line_buf, "3f 4f", "in_position", "in_color")])
+        self.line_prog["u_view_proj"].write(_mat(np.eye(4)))
+        self.line_prog["u_point_size"].value = float(layer.width)
+        vao.render(mode, vertices=int(ok.sum()))
+        vao.release()
+        self.ctx.enable(moderngl.DEPTH_TEST)
+
+    def release(self) -> None:
+        self.ctx.release()
+
+
+def _to_ndc(p, vp):
+    h = np.concatenate([p, np.ones((len(p), 1))], axis=1) @ np.asarray(vp).T
+    w = h[:, 3:4]
+    out = h[:, :3] / w
+    out[w[:, 0] <= 1e-6] = np.nan  # behind the camera
+    return out
+
+
+def _thick(seg, col, width, vp, size):
+    """Screen-space quads (two triangles a segment) ``width`` pixels wide, in NDC."""
+    a, b = _to_ndc(seg[:, 0], vp), _to_ndc(seg[:, 1], vp)
+    w, h = size
+    d = (b[:, :2] - a[:, :2]) * np.array([w, h]) / 2
+    n = np.stack([-d[:, 1], d[:, 0]], axis=1)
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
+    o = np.zeros((len(seg), 3))
+    o[:, :2] = n * (width / 2) * 2 / np.array([w, h])
+    quad = np.stack([a - o, a + o, b + o, a - o, b + o, b - o], axis=1).reshape(-1, 3)
+    return quad, np.repeat(col, 6, axis=0)

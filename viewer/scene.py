@@ -1,0 +1,98 @@
+"""A skin driven by motion, frame by frame: skinning matrices for the GPU, muscle offsets, the overlay layers and a
+camera that keeps the body in view. Frames come from a clip (all at once, batched) or one at a time (live)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .camera import OrbitCamera
+from .errors import ViewerError
+from .overlay import muscle_layers, skeleton_layers, trajectory_layers, tracked_joints
+from .renderer import FrameState
+
+LAYERS = ("skin", "skeleton", "trajectories", "muscles")
+
+
+class Scene:
+    """``skin`` (a bound rig.skin.Skin) shown for motion of ``skeleton``; ``layers`` a subset of :data:`LAYERS`."""
+
+    def __init__(self, skin, skeleton, layers=LAYERS):
+        unknown = set(layers) - set(LAYERS)
+        if unknown:
+            raise ViewerError(f"unknown layer(s) {', '.join(sorted(unknown))}; choose from {', '.join(LAYERS)}")
+        if skin.skeleton is None:
+            raise ViewerError(f"skin {skin.name!r} is not bound to a skeleton")
+        self.skin, self.skeleton, self.layers = skin, skeleton, tuple(layers)
+        self.bind_world = np.linalg.inv(skin.inverse_bind)
+        self.tracked = tracked_joints(skin.skeleton)
+        lo, hi = skin.vertices.min(axis=0), skin.vertices.max(axis=0)
+        self.height = float(hi[1] - lo[1]) or 1.0
+        self.paths = {k: np.zeros((0, 3)) for k in self.tracked}
+
+    # --- poses ----------------------------------------------------------------------------------------------
+    def matrices(self, rotations, root_position, offsets=None) -> np.ndarray:
+        """Skinning matrices (F, J, 4, 4) of the skin for F frames of the driving skeleton."""
+        return self.skin.matrices(self.skeleton, rotations, root_position, offsets)
+
+    def joint_positions(self, matrices) -> np.ndarray:
+        """World positions (F, J, 3) of the skin's own skeleton for skinning matrices (F, J, 4, 4)."""
+        return (np.asarray(matrices) @ self.bind_world)[..., :3, 3]
+
+    def state(self, matrices, trail: int | None = None) -> FrameState:
+        """The FrameState of one frame's skinning matrices (J, 4, 4); ``trail`` limits trajectories to the
+        first ``trail`` samples of :attr:`paths` (None: all of them)."""
+        m = np.asarray(matrices, float)
+        overlays = []
+        offsets = None
+        muscles = self.skin.muscles
+        if muscles is not None and "muscles" in self.layers and muscles.lines:
+            offsets = muscles.displacement(m[None])[0]
+            overlays += muscle_layers(muscles.control_points(m[None])[0])
+        if "trajectories" in self.layers:
+            overlays += trajectory_layers({k: p if trail is None else p[:trail] for k, p in self.paths.items()})
+        if "skeleton" in self.layers:
+            overlays += skeleton_layers(self.joint_positions(m[None])[0], self.skin.skeleton.parents)
+        if "skin" not in self.layers:
+            m = np.zeros_like(m)  # every vertex collapses to the origin: no body drawn
+        return FrameState(m, offsets, overlays)
+
+    # --- camera ---------------------------------------------------------------------------------------------
+    def camera(self, pelvis, aspect: float) -> OrbitCamera:
+        """A camera on the body at ``pelvis`` (3,) world position, seeing all of it with room around."""
+        cam = OrbitCamera(np.array([pelvis[0], 0.48 * self.height, pelvis[2]]))
+        half = min(cam.fov, 2 * np.arctan(np.tan(cam.fov / 2) * aspect)) / 2
+        cam.distance = 0.78 * self.height / np.tan(half)
+        return cam
+
+
+class ClipScene(Scene):
+    """A scene for a whole clip (or the frames ``frames`` = range of it): matrices are computed in one batch."""
+
+    def __init__(self, skin, clip, layers=LAYERS, frames: range | None = None):
+        super().__init__(skin, clip.skeleton, layers)
+        frames = range(clip.frames) if frames is None else frames
+        if len(frames) == 0:
+            raise ViewerError(f"no frames selected (the clip has {clip.frames})")
+        sel = np.asarray(list(frames))
+        off = None if clip.offsets is None else clip.offsets[sel]
+        self.frames = frames
+        self.rate = clip.rate
+        self.all_matrices = self.matrices(clip.rotations[sel], clip.root_position[sel], off)
+        joints = self.joint_positions(self.all_matrices)
+        self.paths = {k: joints[:, j] for k, j in self.tracked.items()}
+        root = joints[:, self.tracked.get("pelvis", 0)]
+        travel = np.ptp(root[:, [0, 2]], axis=0).max() if len(root) else 0.0
+        # short moves keep one camera on the middle of the path; walks are followed (smoothed over ~1 s)
+        if travel < 0.6 * self.height:
+            self.pelvis = np.broadcast_to(0.5 * (root.min(axis=0) + root.max(axis=0)), root.shape)
+        else:
+            k = max(1, int(round(self.rate)))
+            pad = np.pad(root, ((k, k), (0, 0)), mode="edge")
+            kernel = np.ones(2 * k + 1) / (2 * k + 1)
+            self.pelvis = np.stack([np.convolve(pad[:, a], kernel, mode="valid") for a in range(3)], axis=1)
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def frame(self, i: int, aspect: float):
+        """(FrameState, OrbitCamera) of the i-th selected frame."""
+        return self.state(self.all_matrices[i], trail=None), self.camera(self.pelvis[i], aspect)
