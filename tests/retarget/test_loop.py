@@ -1,0 +1,73 @@
+import numpy as np
+
+from rig import Clip, humanoid
+from rig.rotation import quat_from_axis_angle
+from retarget.loop import ClipSource, Frame, Loop, MotorSink, Recorder
+
+
+class FakeClock:
+    """A clock that only moves when the loop sleeps, or when a tick 'works' for ``work`` seconds."""
+
+    def __init__(self, work=0.0):
+        self.t, self.work = 0.0, work
+
+    def __call__(self):
+        return self.t
+
+    def sleep(self, dt):
+        self.t += dt
+
+
+def _clip():
+    s = humanoid(1)
+    q = np.tile([1.0, 0, 0, 0], (11, len(s), 1))
+    q[:, s.index("l_elbow")] = quat_from_axis_angle([1, 0, 0], -np.linspace(0, 1, 11))
+    return Clip(s, q, np.broadcast_to(s.centers[0], (11, 3)), 10)
+
+
+def test_loop_plays_a_clip_on_schedule_and_records_it():
+    clock = FakeClock()
+    rec = Recorder(rate=20)
+    stats = Loop(ClipSource(_clip()), sinks=[rec], rate_hz=20, clock=clock, sleep=clock.sleep).run(1.0)
+    assert stats.ticks == 20 and stats.overruns == 0
+    assert abs(stats.period_p50_ms - 50.0) < 1e-6 and abs(stats.rate_hz - 20) < 1.5
+    out = rec.clip()
+    s = out.skeleton
+    from rig.rotation import quat_to_axis_angle
+    _, ang = quat_to_axis_angle(out.rotations[:, s.index("l_elbow")])
+    assert np.allclose(ang, np.linspace(0, 0.95, 20), atol=1e-9)  # 20 Hz samples of the 10 Hz clip
+
+
+def test_late_ticks_are_counted_not_bunched():
+    clock = FakeClock()
+    calls = []
+
+    def slow_sink(frame):
+        calls.append(clock.t)
+        if len(calls) == 3:
+            clock.t += 0.35  # one tick stalls for 3.5 periods
+
+    seen = []
+    stats = Loop(lambda t: Frame(t), sinks=[slow_sink, lambda f: seen.append(f.t)], rate_hz=10, clock=clock,
+                 sleep=clock.sleep).run(1.0)
+    # the stall ends at 0.55 s: the ticks due at 0.3 and 0.4 s are dropped, not fired back to back; the one due at
+    # 0.5 s runs late, and every tick runs within one period of its due time
+    assert stats.overruns == 2 and stats.ticks == 8
+    assert np.allclose(seen, [0.0, 0.1, 0.2, 0.5, 0.6, 0.7, 0.8, 0.9])
+    late = np.array(calls) - np.array(seen)
+    assert late.min() >= -1e-12 and late.max() < 0.1
+    assert stats.period_p99_ms > 300
+
+
+def test_motor_sink_reports_what_the_safety_layer_changed():
+    sent = []
+
+    def write(goal, clamp):
+        g = np.clip(goal, -1, 1)
+        sent.append(g)
+        return g
+
+    sink = MotorSink(write)
+    sink(Frame(0, angles=np.array([0.5, 0.2])))
+    sink(Frame(0.01, angles=np.array([2.0, 0.2])))
+    assert sink.clamped_fraction == 0.5
