@@ -9,6 +9,46 @@ import numpy as np
 from .bus import Reg, ServoError, decode
 from .sdkbus import SdkBus
 
+HEADER2 = np.array([0xFF, 0xFF, 0xFD, 0x00], np.uint8)
+
+
+def _crc_table() -> np.ndarray:
+    t = np.zeros(256, np.uint32)
+    for i in range(256):
+        c = i << 8
+        for _ in range(8):
+            c = ((c << 1) ^ 0x8005) if c & 0x8000 else c << 1
+        t[i] = c & 0xFFFF
+    return t
+
+
+_CRC_TABLE = _crc_table()
+_CRC_MATRICES: dict[int, np.ndarray] = {}
+
+
+def crc16_rows(rows: np.ndarray) -> np.ndarray:
+    """ROBOTIS CRC-16 (poly 0x8005, init 0, no reflection) of each row of an (N, L) uint8 array, all at once.
+
+    With init 0 and no final xor the CRC is linear over GF(2), so it is one (N, 8L) x (8L, 16) bit product with a
+    matrix built once per length from the CRCs of single-bit messages.
+    """
+    n, length = rows.shape
+    m = _CRC_MATRICES.get(length)
+    if m is None:
+        m = np.zeros((8 * length, 16), np.uint8)
+        for bit in range(8 * length):
+            msg = np.zeros(length, np.uint8)
+            msg[bit // 8] = 0x80 >> (bit % 8)
+            c = 0
+            for b in msg.tolist():
+                c = ((c << 8) ^ int(_CRC_TABLE[((c >> 8) ^ b) & 0xFF])) & 0xFFFF
+            m[bit] = [(c >> (15 - k)) & 1 for k in range(16)]
+        _CRC_MATRICES[length] = m = m.astype(np.int32)
+    bits = np.unpackbits(rows, axis=1).astype(np.int32) @ m & 1
+    return (np.packbits(bits.astype(np.uint8), axis=1).astype(np.uint16) @ np.array([256, 1], np.uint16)).astype(
+        np.uint16)
+
+
 # Protocol 2.0 status error numbers (low 7 bits of the error byte); bit 7 is the hardware alert.
 P2_ERRORS = {1: "result fail", 2: "instruction error", 3: "CRC error", 4: "data range error (value outside what "
              "the register accepts)", 5: "data length error", 6: "data limit error (value outside the servo's limits, "
@@ -29,8 +69,25 @@ class Dynamixel2Bus(SdkBus):
     def packet_handler(self):
         return dxl.PacketHandler(2.0)
 
-    def rx_packet(self):
-        return self.ph.rxPacket(self.h, False)
+    def rx_packet(self, port):
+        return self.ph.rxPacket(port, False)
+
+    def status_len(self, size):
+        return 11 + size
+
+    def parse_rows(self, buf, ids, size):
+        n, length = len(ids), 11 + size
+        if len(buf) != n * length:
+            return None
+        a = np.frombuffer(buf, np.uint8).reshape(n, length)
+        if not (np.array_equal(a[:, :4], np.broadcast_to(HEADER2, (n, 4))) and np.array_equal(a[:, 4], ids)
+                and (a[:, 5] == size + 4).all() and not a[:, 6].any() and (a[:, 7] == 0x55).all()):
+            return None
+        crc = a[:, -2].astype(np.uint16) | (a[:, -1].astype(np.uint16) << 8)
+        if not np.array_equal(crc16_rows(a[:, :-2]), crc):
+            return None
+        self.row_status(ids, a[:, 8], "sync read")
+        return a[:, 9:9 + size]
 
     def sync_read_tx(self, ids, addr, size) -> int:
         return self.ph.syncReadTx(self.h, addr, size, list(ids), len(ids), False)

@@ -6,6 +6,7 @@ values are packed and unpacked here, not by the SDK, so the global only matters 
 """
 from __future__ import annotations
 
+import numpy as np
 import scservo_sdk as scs
 from scservo_sdk import scservo_def
 
@@ -26,6 +27,23 @@ class FeetechBus(SdkBus):
     def packet_handler(self):
         with FEETECH_GLOBAL:
             return scs.PacketHandler(self.end)
+
+    def status_len(self, size):
+        return 6 + size
+
+    def parse_rows(self, buf, ids, size):
+        n, length = len(ids), 6 + size
+        if len(buf) != n * length:
+            return None
+        a = np.frombuffer(buf, np.uint8).reshape(n, length)
+        if not ((a[:, 0] == 0xFF).all() and (a[:, 1] == 0xFF).all() and np.array_equal(a[:, 2], ids)
+                and (a[:, 3] == size + 2).all()):
+            return None
+        chk = (~a[:, 2:-1].sum(axis=1, dtype=np.int64)) & 0xFF
+        if not np.array_equal(chk, a[:, -1]):
+            return None
+        self.row_status(ids, a[:, 4], "sync read")
+        return a[:, 5:5 + size]
 
     def before_transaction(self):
         scservo_def.SCS_SETEND(self.end)

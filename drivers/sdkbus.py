@@ -8,7 +8,6 @@ The protocol files say where the id, error byte and data sit in a status packet.
 from __future__ import annotations
 
 import threading
-from contextlib import nullcontext
 from typing import Sequence
 
 import numpy as np
@@ -42,28 +41,7 @@ class SdkBus(Bus):
 
     # -- one transaction at a time
     def _txn(self):
-        bus = self
-
-        class Txn:
-            def __enter__(self):
-                bus.lock.acquire()
-                self.g = bus.global_lock or nullcontext()
-                self.g.__enter__()
-                if bus.closed:
-                    self.__exit__(None, None, None)
-                    raise BusError(f"bus on {bus.port} is closed")
-                bus.before_transaction()
-                return self
-
-            def __exit__(self, et, e, tb):
-                self.g.__exit__(et, e, tb)
-                bus.lock.release()
-                if et is not None and issubclass(et, (serial.SerialException, OSError)) and \
-                        not isinstance(e, BusError):
-                    raise port_error(bus.port, e) from None
-                return False
-
-        return Txn()
+        return _Txn(self)
 
     def before_transaction(self):
         """Hook for SDK state that must be set before every packet (Feetech's byte order)."""
@@ -133,17 +111,48 @@ class SdkBus(Bus):
             raise self.comm_fail(result, ids[0], f"sync write of {self.name_at(addr)}")
 
     def sync_read_bytes(self, ids: Sequence[int], addr: int, size: int) -> np.ndarray:
+        what = f"sync read of {self.name_at(addr)}"
         with self._txn():
             result = self.sync_read_tx(ids, addr, size)
             if result != self.sdk.COMM_SUCCESS:
-                raise self.comm_fail(result, ids[0], f"sync read of {self.name_at(addr)}")
-            got = self.collect(ids, {i: size for i in ids})
-        return self.assemble(ids, got, size, f"sync read of {self.name_at(addr)}")
+                raise self.comm_fail(result, ids[0], what)
+            # Every servo answers in the order asked with a reply of one known length: take them all at once and
+            # check them as one array. Anything else (a silent or garbled servo, byte stuffing) goes packet by packet.
+            buf = self.read_exact(len(ids) * self.status_len(size))
+            rows = self.parse_rows(buf, ids, size)
+            if rows is not None:
+                return rows
+            got = self.collect(ids, {i: size for i in ids}, buf)
+        return self.assemble(ids, got, size, what)
+
+    def status_len(self, size: int) -> int:
+        raise NotImplementedError
+
+    def parse_rows(self, buf: bytes, ids, size: int) -> np.ndarray | None:
+        """(N, size) data when ``buf`` is exactly N well-formed replies from ``ids`` in order, else None."""
+        return None
+
+    def row_status(self, ids, errors: np.ndarray, what: str) -> None:
+        if errors.any() or self.alarms:
+            for i, e in zip(ids, errors.tolist()):
+                self.status(i, e, what)
+
+    def read_exact(self, n: int) -> bytes:
+        """Up to ``n`` bytes, waiting no longer than the SDK's packet deadline set by the last instruction."""
+        h = self.h
+        buf = h.readPort(n)
+        while len(buf) < n:
+            more = h.readPort(n - len(buf))
+            if more:
+                buf += more
+            elif h.isPacketTimeout():
+                break
+        return buf
 
     def sync_read_tx(self, ids, addr, size) -> int:
         return self.ph.syncReadTx(self.h, addr, size, list(ids), len(ids))
 
-    def collect(self, ids: Sequence[int], sizes: dict[int, int]) -> dict[int, bytes]:
+    def collect(self, ids: Sequence[int], sizes: dict[int, int], already: bytes = b"") -> dict[int, bytes]:
         """Status packets of a group read, by id, until all came or the group's deadline passed.
 
         The SDK's group readers stop at the first silent id and drop the replies after it; reading every packet
@@ -151,8 +160,9 @@ class SdkBus(Bus):
         """
         got: dict[int, bytes] = {}
         n = len(ids)
+        port = _Prefixed(self.h, already) if already else self.h
         while len(got) < n:
-            pkt, result = self.rx_packet()
+            pkt, result = self.rx_packet(port)
             if result != self.sdk.COMM_SUCCESS:
                 break
             pid = pkt[self.pkt_id]
@@ -161,8 +171,8 @@ class SdkBus(Bus):
                 self.status(pid, pkt[self.pkt_error], "group read")
         return got
 
-    def rx_packet(self):
-        return self.ph.rxPacket(self.h)
+    def rx_packet(self, port):
+        return self.ph.rxPacket(port)
 
     def assemble(self, ids, got: dict[int, bytes], size: int, what: str) -> np.ndarray:
         missing = [i for i in ids if i not in got]
@@ -180,6 +190,53 @@ class SdkBus(Bus):
                 except Exception:
                     pass
             self.closed = True
+
+
+class _Txn:
+    """Holds the bus lock (and the SDK's global-state lock where it has one) for one transaction."""
+
+    __slots__ = ("bus", "g")
+
+    def __init__(self, bus):
+        self.bus = bus
+
+    def __enter__(self):
+        bus = self.bus
+        bus.lock.acquire()
+        self.g = bus.global_lock
+        if self.g is not None:
+            self.g.acquire()
+        if bus.closed:
+            self.__exit__(None, None, None)
+            raise BusError(f"bus on {bus.port} is closed")
+        bus.before_transaction()
+        return self
+
+    def __exit__(self, et, e, tb):
+        self.bus.h.is_using = False  # the SDK frees it only in rxPacket; our own reads bypass that, our lock guards
+        if self.g is not None:
+            self.g.release()
+        self.bus.lock.release()
+        if et is not None and issubclass(et, (serial.SerialException, OSError)) and not isinstance(e, BusError):
+            raise port_error(self.bus.port, e) from None
+        return False
+
+
+class _Prefixed:
+    """A port whose first bytes are ones already read, so the SDK's packet parser can go over them again."""
+
+    def __init__(self, h, already: bytes):
+        self.h, self.buf, self.is_using = h, bytearray(already), True
+
+    def readPort(self, n):
+        if self.buf:
+            out = bytes(self.buf[:n])
+            del self.buf[:n]
+            return out
+        return self.h.readPort(n)
+
+    def isPacketTimeout(self):
+        return False if self.buf else self.h.isPacketTimeout()
 
 
 FEETECH_GLOBAL = threading.RLock()
