@@ -11,10 +11,10 @@ from .bus import SimBus, parse_ids
 from .faults import Faults
 from .pty import PtyEndpoint
 from .servo import SimServo
-from .url import bus_for_url, forget, parse_url, url_port_handler
+from .url import bus_for_url, forget, parse_url, register, url_port_handler
 
 if "drivers.sim" not in _serial.protocol_handler_packages:
     _serial.protocol_handler_packages.append("drivers.sim")
 
 __all__ = ["SimBus", "SimServo", "Faults", "PtyEndpoint", "parse_ids", "bus_for_url", "forget", "parse_url",
-           "url_port_handler"]
+           "register", "url_port_handler"]

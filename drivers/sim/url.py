@@ -67,6 +67,13 @@ def bus_for_url(url: str, create: bool = True) -> SimBus:
         return bus
 
 
+def register(url: str, bus: SimBus) -> SimBus:
+    """Put a SimBus you built (a fake clock, several models, duplicate IDs) behind ``url`` for later openers."""
+    with _LOCK:
+        _REGISTRY[_key(parse_url(url))] = bus
+    return bus
+
+
 def forget(url: str | None = None) -> None:
     """Drop one URL's bus from the registry (all of them with no argument), so the next opener gets fresh servos."""
     with _LOCK:
