@@ -1,0 +1,56 @@
+"""A profile's motors on simulated servos: torque is left in the profile's safe state on every way out."""
+from pathlib import Path
+
+import time
+
+import numpy as np
+import pytest
+
+import drivers.sim as sim
+from drivers.motors import LimitError
+from rig.profile import load_profile
+from retarget.hardware import Motors
+
+PROFILES = Path(__file__).resolve().parents[2] / "profiles"
+
+
+@pytest.fixture
+def humanoid_profile():
+    p = load_profile(PROFILES / "sim_humanoid.toml")
+    sim.forget(p.buses["body"].port)
+    yield p
+    sim.forget(p.buses["body"].port)
+
+
+def _torques(profile):
+    bus = sim.bus_for_url(profile.buses["body"].port)
+    return [bus.servo(a.id).torque for a in profile.actuators]
+
+
+def test_motors_follow_goals_and_leave_torque_off(humanoid_profile):
+    p = humanoid_profile
+    with Motors(p) as m:
+        assert len(m.check()) == 20
+        m.enable()
+        assert all(_torques(p))
+        goal = np.clip(np.full(20, 0.3), m.lower, m.upper)
+        first = m.write(goal, clamp=True)
+        assert np.all(np.abs(first) < 0.3 * 0.5)  # the slew limit (3 rad/s) holds back a jump of 0.3 rad
+        for _ in range(40):
+            time.sleep(0.01)
+            sent = m.write(goal, clamp=True)
+        assert np.allclose(sent, goal)
+        time.sleep(0.3)
+        assert np.allclose(m.read(), goal, atol=0.01)  # the servos got there
+    assert not any(_torques(p))
+
+
+def test_an_error_mid_motion_still_leaves_torque_off(humanoid_profile):
+    p = humanoid_profile
+    with pytest.raises(LimitError, match="outside its limits"):
+        with Motors(p) as m:
+            m.enable()
+            bad = np.zeros(20)
+            bad[[a.name for a in p.actuators].index("l_knee")] = -1.0  # a knee cannot bend backwards
+            m.write(bad)
+    assert not any(_torques(p))
