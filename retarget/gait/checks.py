@@ -1,0 +1,61 @@
+"""What a person checks on a generated walk: does a stance foot slide, does a swing foot scrape the ground, how
+far do the joints move. Measured on the clip itself (forward kinematics), not on the targets."""
+from __future__ import annotations
+
+import numpy as np
+
+from rig import Clip
+
+from .phases import FLAT, HEEL_OFF, HEEL_ROCKER, LEFT, SWING
+
+SIDES = {LEFT: "l", 1: "r"}
+
+
+def _runs(mask: np.ndarray):
+    """(start, stop) index pairs of the True runs of a (F,) mask."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+
+
+def foot_slip(clip: Clip, states: dict) -> float:
+    """Largest horizontal drift (m) of a foot point that should hold still on the ground: the heel from strike
+    until heel-off, the toe tip from foot-flat until lift-off. ``states`` maps leg -> (F,) phase state codes."""
+    sites = clip.site_positions()
+    names = [s.name for s in clip.skeleton.sites]
+    worst = 0.0
+    for leg, st in states.items():
+        side = SIDES[leg]
+        for site, held in ((f"{side}_heel", (st == HEEL_ROCKER) | (st == FLAT)),
+                           (f"{side}_toe_tip", (st == FLAT) | (st == HEEL_OFF))):
+            p = sites[:, names.index(site)][:, [0, 2]]
+            for a, b in zip(*_runs(held)):
+                worst = max(worst, float(np.max(np.linalg.norm(p[a:b] - p[a], axis=1))))
+    return worst
+
+
+def swing_clearance(clip: Clip, states: dict, ground: float) -> float:
+    """Lowest height (m) above ``ground`` of any heel or toe site while its foot swings (negative: through the
+    floor)."""
+    sites = clip.site_positions()
+    names = [s.name for s in clip.skeleton.sites]
+    low = np.inf
+    for leg, st in states.items():
+        side = SIDES[leg]
+        sw = st == SWING
+        if sw.any():
+            for site in (f"{side}_heel", f"{side}_toe_tip"):
+                low = min(low, float(sites[sw, names.index(site), 1].min() - ground))
+    return low
+
+
+def joint_ranges(clip: Clip, joints=("l_hip", "l_knee", "l_talocrural", "humanoid_root"), order: str = "YZX",
+                 frames=slice(None)) -> dict:
+    """(min, max) of each joint's local angles, degrees, as {joint: {"x": (lo, hi), "y": ..., "z": ...}}.
+    ``order`` YZX reads yaw, then roll, then the flexion angle about x, which suits the pelvis and the legs."""
+    e = np.degrees(clip.euler(order)[frames])
+    out = {}
+    for j in joints:
+        a = e[:, clip.skeleton.index(j)]
+        out[j] = {ax: (float(a[:, order.index(ax.upper())].min()), float(a[:, order.index(ax.upper())].max()))
+                  for ax in "xyz"}
+    return out

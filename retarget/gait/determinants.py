@@ -1,0 +1,132 @@
+"""Saunders' gait determinants (seed 7.4.2), as parameters with human defaults (REFERENCE section 3), and the
+keyframed pelvis, spine and arm curves they shape.
+
+compass gait                 the pelvis rides over stiff legs: its height follows the legs' reach
+pelvic rotation              yaw about the vertical, the forward leg's hip leading (about +-3-4 deg)
+pelvic tilt                  the swing side's hip drops after double support (about 5 deg)
+stance knee flexion          the stance knee bends to about 15-20 deg at mid-stance, lowering the arcs' crests
+stance ankle plantar flexion the stance foot rolls over its ball before lift-off
+lateral pelvic displacement  the pelvis moves over each stance foot in turn
+
+Angles are radians, lengths metres. Keys are interpolated with Kochanek-Bartels splines (seed 7.3.4).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+import numpy as np
+
+from ..errors import RetargetError
+from ..splines import kochanek_bartels
+from .phases import LEFT, StepPlan
+
+D = math.radians
+
+
+@dataclass(frozen=True)
+class Determinants:
+    """Amplitudes of the gait determinants and the other keyframed motions; defaults are a normal human walk.
+
+    Lengths given as ``*_fraction`` are fractions of the leg length (hip height), so they scale with the body.
+    """
+
+    compass_gait: bool = True
+    pelvic_rotation: float = D(4.0)
+    pelvic_tilt: float = D(5.0)
+    stance_knee_flexion: float = D(15.0)
+    heel_strike_knee_flexion: float = D(3.0)    # the least knee bend the pelvis height allows (reach margin)
+    toe_off_plantarflexion: float = D(20.0)     # stance ankle plantar flexion (joint angle) at lift-off
+    toe_off_shank_guess: float = D(40.0)        # first guess of the shank's lean at lift-off (refined by IK)
+    heel_strike_pitch: float = D(12.0)          # toe-up foot angle at heel strike
+    lateral_fraction: float = 0.025             # lateral pelvic displacement amplitude / leg length
+    lateral_hold: float = 0.45                  # share of the lateral amplitude held at lift-off and strike
+    stand_knee_flexion: float = D(4.0)          # knees at the start and the end, standing
+    pelvis_pitch: float = D(0.0)                # forward lean of the pelvis (robots walk crouched forward)
+    trunk_counter_rotation: float = 0.6         # share of the pelvic rotation the spine undoes
+    apex_fraction: float = 0.17                 # swing ankle apex above its rest height / leg length
+    apex_at: float = 0.3                        # where along the swing the apex sits (share of its travel)
+    lead_fraction: float | None = None          # front ankle ahead of the pelvis at heel strike / (step + ds
+                                                # travel); None: the lead that lets the pelvis ride highest
+    velocity_ramp: float = 0.35                 # share of a swing each straight ramp of the velocity curve takes
+    arm_swing: float = D(16.0)                  # shoulder flexion/extension amplitude
+    elbow_flexion: float = D(18.0)              # mean elbow flexion while walking
+    elbow_swing: float = D(8.0)
+
+    def with_(self, **kw) -> "Determinants":
+        known = {f.name for f in fields(self)}
+        bad = sorted(set(kw) - known)
+        if bad:
+            raise RetargetError(f"unknown gait determinant(s): {', '.join(bad)} (known: {', '.join(sorted(known))})")
+        return replace(self, **kw)
+
+
+def _keys(times, values, t, tension=0.0, end_tangent="zero"):
+    order = np.argsort(times, kind="stable")
+    times, values = np.asarray(times, float)[order], np.asarray(values, float)[order]
+    tension = np.broadcast_to(np.asarray(tension, float), times.shape)[order]
+    keep = np.concatenate([[True], np.diff(times) > 1e-9])
+    return kochanek_bartels(times[keep], values[keep], t, tension[keep], 0.0, 0.0, end_tangent)
+
+
+def ramp_weights(plan: StepPlan) -> np.ndarray:
+    """(S,) 0..1 how far each swing is from a standing step (its travel over a full stride)."""
+    travel = plan.end - plan.start
+    return np.clip(travel / (2.0 * plan.timing.step_length_m), 0.0, 1.0)
+
+
+def side_sign(leg) -> np.ndarray:
+    """+1 for the left leg (+X side), -1 for the right."""
+    return np.where(np.asarray(leg) == LEFT, 1.0, -1.0)
+
+
+def pelvis_distance(plan: StepPlan, t, lead: float) -> np.ndarray:
+    """Pelvis path distance (F,) m: ``lead`` m behind each landing foot at its strike (scaled down on the short
+    first and last steps), at rest at the start and the end."""
+    w = np.clip((plan.end - np.concatenate([[0.0], plan.end[:-1]])) / plan.timing.step_length_m, 0.0, 1.0)
+    times = np.concatenate([[0.0], plan.strike, [plan.t_end]])
+    vals = np.concatenate([[0.0], plan.end - lead * w, [plan.distance]])
+    return _keys(times, vals, t)
+
+
+def pelvic_rotation(plan: StepPlan, t, amp: float) -> np.ndarray:
+    """Yaw (F,) rad about +Y: at each strike the landing leg's hip is forward (left hip forward is negative yaw)."""
+    w = ramp_weights(plan)
+    times = np.concatenate([[0.0], plan.strike, [plan.t_end]])
+    vals = np.concatenate([[0.0], -side_sign(plan.leg) * amp * w, [0.0]])
+    return _keys(times, vals, t)
+
+
+def pelvic_tilt(plan: StepPlan, t, amp: float) -> np.ndarray:
+    """Roll (F,) rad about the forward axis: the swinging leg's hip drops early in its swing (positive raises the
+    left hip)."""
+    w = ramp_weights(plan)
+    tsw = plan.strike - plan.lift
+    times = np.concatenate([[0.0], plan.lift, plan.lift + 0.3 * tsw, plan.strike, [plan.t_end]])
+    drop = side_sign(plan.leg) * amp * w  # swinging left drops the left hip: negative roll
+    vals = np.concatenate([[0.0], -0.3 * drop, -drop, np.zeros(plan.steps), [0.0]])
+    return _keys(times, vals, t)
+
+
+def lateral_displacement(plan: StepPlan, t, amp: float, hold: float) -> np.ndarray:
+    """Sideways pelvis offset (F,) m, positive to the walker's left: over the stance foot while the other swings."""
+    tsw = plan.strike - plan.lift
+    toward = -side_sign(plan.leg) * amp  # the stance leg is the other one
+    times = np.concatenate([[0.0], plan.lift, plan.lift + 0.5 * tsw, plan.strike, [plan.t_end]])
+    vals = np.concatenate([[0.0], hold * toward, toward, hold * toward, [0.0]])
+    return _keys(times, vals, t)
+
+
+def arm_swing(plan: StepPlan, t, det: Determinants) -> dict:
+    """Shoulder and elbow angles about local x (F,) rad for each side: each arm swings with the opposite leg.
+    H-Anim signs: shoulder flexion (arm forward) and elbow flexion are negative x."""
+    w = ramp_weights(plan)
+    times = np.concatenate([[0.0], plan.strike, [plan.t_end]])
+    out = {}
+    for side, leg in (("l", 0), ("r", 1)):
+        fwd = np.where(plan.leg == leg, -1.0, 1.0) * w  # +1: this arm forward (its leg is behind)
+        sh = _keys(times, np.concatenate([[0.0], -det.arm_swing * fwd, [0.0]]), t)
+        el = _keys(times, np.concatenate([[0.0], -(det.elbow_flexion + det.elbow_swing * fwd) * np.maximum(w, 0.0),
+                                          [0.0]]), t)
+        out[f"{side}_shoulder"], out[f"{side}_elbow"] = sh, el
+    return out

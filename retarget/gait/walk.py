@@ -1,0 +1,304 @@
+"""The walk generator (seed 7.4): locomotion parameters -> low-level curves -> joint angles -> a rig.Clip.
+
+High level (7.4.2): a :class:`~retarget.gait.params.GaitTiming` (from speed, step length or cadence), the gait
+:class:`~retarget.gait.determinants.Determinants`, and a :class:`~retarget.gait.path.Path`.
+Low level (7.4.1): footsteps and phases, ankle position splines traversed by their distance curves, pelvis curves
+from keyframes, then the hip, knee and ankle angles from :class:`retarget.ik.Limb` (position + orientation);
+spine, head and arms are keyframed with Kochanek-Bartels splines.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rig import Clip, Skeleton, humanoid
+from rig.rotation import axis_matrix, matrix_to_quat, quat_slerp, quat_to_matrix
+
+from ..errors import RetargetError
+from ..ik import Limb
+from ..splines import kochanek_bartels
+from . import determinants as dt
+from .curves import FootGeometry, SwingCurves, ankle_track, foot_pitch
+from .determinants import Determinants
+from .params import GaitTiming, timing as make_timing
+from .path import Path
+from .phases import LEFT, RIGHT, SWING, LegPhase, StepPlan, leg_phase, plan_steps
+
+LEGS = {LEFT: ("l_hip", "l_knee", "l_talocrural", "l_metatarsophalangeal", "l_heel", "l_toe_tip"),
+        RIGHT: ("r_hip", "r_knee", "r_talocrural", "r_metatarsophalangeal", "r_heel", "r_toe_tip")}
+
+
+@dataclass
+class WalkResult:
+    """A generated walk: the clip and everything it was built from (for plots, checks and reports)."""
+
+    clip: Clip
+    timing: GaitTiming
+    plan: StepPlan
+    determinants: Determinants
+    path: Path
+    curves: dict = field(default_factory=dict)  # named (F,) or (F, 3) arrays: pelvis, ankles, phases ...
+    ik_ok: np.ndarray | None = None             # (F, 2) each leg's IK landed exactly on its target
+
+
+class Walker:
+    """The parts of a walk that depend only on the skeleton: limbs, foot geometry, leg length. Reuse one to
+    generate many walks on the same body."""
+
+    def __init__(self, skeleton: Skeleton):
+        for names in LEGS.values():
+            for n in names[:4]:
+                if n not in skeleton:
+                    raise RetargetError(f"walking needs joint {n!r}, which skeleton {skeleton.name!r} lacks")
+            for n in names[4:]:
+                skeleton.site(n)
+        self.skeleton = sk = skeleton
+        self.limbs = {leg: Limb(sk, *LEGS[leg][:3]) for leg in LEGS}
+        sites = {s.name: sk.centers[s.joint] + s.offset for s in sk.sites}
+        self.ground = float(min(sites[LEGS[leg][k]][1] for leg in LEGS for k in (4, 5)))
+        self.feet = {leg: FootGeometry(sk.centers[sk.index(LEGS[leg][2])], sk.centers[sk.index(LEGS[leg][3])],
+                                       sites[LEGS[leg][4]], sites[LEGS[leg][5]], self.ground) for leg in LEGS}
+        self.root = sk.centers[0].copy()
+        self.i_sacro = sk.index("sacroiliac")
+        self.sacro_offset = sk.offsets[self.i_sacro]
+        self.hip_offset = {leg: sk.centers[sk.index(LEGS[leg][0])] - self.root for leg in LEGS}
+        self.leg_length = float(sk.centers[sk.index("l_hip"), 1] - self.ground)
+        self.idx = {n: sk.index(n) for leg in LEGS for n in LEGS[leg][:4]}
+        for n in ("vl5", "skullbase", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow"):
+            self.idx[n] = sk.index(n) if n in sk else None
+
+    def reach(self, leg: int, knee: float) -> float:
+        """Hip-to-ankle distance (m) with the knee bent ``knee`` rad."""
+        return float(self.limbs[leg].chain.distance(np.array(knee)))
+
+    # --- the generator --------------------------------------------------------------------------------------
+    def walk(self, timing: GaitTiming, duration: float, rate: float = 100.0, det: Determinants | None = None,
+             path: Path | None = None, first: int = RIGHT) -> WalkResult:
+        """A walk from standing to standing lasting ``duration`` s, sampled at ``rate`` Hz."""
+        det = Determinants() if det is None else det
+        path = Path.straight() if path is None else path
+        if not rate > 0:
+            raise RetargetError(f"frame rate must be positive, got {rate}")
+        if not duration > 0:
+            raise RetargetError(f"walk duration must be positive, got {duration} s")
+        plan = plan_steps(timing, duration, first)
+        nf = int(round(duration * rate)) + 1
+        t = np.arange(nf) / rate
+        w_all = dt.ramp_weights(plan)
+        # The plantar-flexion determinant is a joint angle, but the foot's pitch on the ground is that angle plus
+        # the shank's lean, which the IK decides: a first pass solves the lift-off frames only, the second uses
+        # the corrected pitch.
+        lift_pitch = {leg: (det.toe_off_plantarflexion + det.toe_off_shank_guess) * w_all[plan.leg == leg]
+                      for leg in LEGS}
+        lift_frames = {leg: np.clip(np.round(plan.of_leg(leg)[0] * rate).astype(int), 0, nf - 1) for leg in LEGS}
+        for final in (False, True):
+            feet = {leg: self._foot(plan, leg, t, det, path, lift_pitch[leg], w_all[plan.leg == leg]) for leg in LEGS}
+            pel = self._pelvis(plan, t, det, path, feet)
+            if final:
+                break
+            for leg in LEGS:
+                k = lift_frames[leg]
+                _, info = self.limbs[leg].solve(feet[leg]["ankle"][k], feet[leg]["rot"][k], base=pel["base"][k],
+                                                reference=self._knee_reference(leg, feet, pel, k))
+                err = det.toe_off_plantarflexion * w_all[plan.leg == leg] - info.angles[:, 2, 0]
+                lift_pitch[leg] = np.clip(lift_pitch[leg] + err, 0.0, np.radians(80.0))
+        return self._assemble(plan, t, rate, det, path, feet, pel)
+
+    def _knee_reference(self, leg, feet, pel, k=slice(None)):
+        """Points (N, 3) the knee should bend towards: ahead of the leg along the foot's heading."""
+        hip = pel["root"][k] + np.einsum("fij,j->fi", pel["r_root"][k], self.hip_offset[leg])
+        fwd = feet[leg]["rot"][k][:, :, 2].copy()
+        fwd[:, 1] = 0.0
+        fwd /= np.linalg.norm(fwd, axis=1, keepdims=True)
+        return 0.5 * (hip + feet[leg]["ankle"][k]) + 0.5 * self.leg_length * fwd
+
+    def _foot(self, plan, leg, t, det, path, lift_pitch, w):
+        foot = self.feet[leg]
+        strike_pitch = det.heel_strike_pitch * w
+        ph = leg_phase(plan, leg, t)
+        pitch = foot_pitch(plan, leg, t, lift_pitch, strike_pitch)
+        _, _, start, end = plan.of_leg(leg)
+        swings = SwingCurves(foot, start, end, lift_pitch, strike_pitch,
+                             det.apex_fraction * self.leg_length * (0.4 + 0.6 * w), det.apex_at)
+        dist, height = ankle_track(plan, leg, ph, foot, pitch, swings, det.velocity_ramp)
+        ankle, rot = self._place_foot(path, ph, foot, dist, height, pitch)
+        return {"phase": ph, "pitch": pitch, "distance": dist, "height": height, "ankle": ankle, "rot": rot,
+                "swings": swings}
+
+    def _pelvis(self, plan, t, det, path, feet):
+        tm = plan.timing
+        nf = len(t)
+        # lead (front ankle ahead of the pelvis at each strike): the one that lets the pelvis ride highest
+        unit = tm.step_length_m + tm.speed_mps * tm.t_ds_s
+        leads = np.linspace(0.2, 0.6, 17) * unit
+        s0 = dt.pelvis_distance(plan, t, 0.0)
+        g = s0 - dt.pelvis_distance(plan, t, 1.0)  # s_p is linear in the lead
+        yaw = dt.pelvic_rotation(plan, t, det.pelvic_rotation)
+        roll = dt.pelvic_tilt(plan, t, det.pelvic_tilt)
+        lat = dt.lateral_displacement(plan, t, det.lateral_fraction * self.leg_length, det.lateral_hold)
+        if det.lead_fraction is None:
+            cand = s0[None] - leads[:, None] * g[None]
+            ymax = self._ymax(path, cand, yaw, roll, lat, det, feet)[0]
+            steady = slice(int(0.3 * nf), int(0.7 * nf) + 1)
+            lead = leads[int(np.argmax(ymax[:, steady].min(axis=1)))]
+        else:
+            lead = det.lead_fraction * unit
+        s_p = s0 - lead * g
+        ymax, root0, r_root = self._ymax(path, s_p[None], yaw, roll, lat, det, feet)
+        y = self._pelvis_height(plan, t, det, feet, ymax[0], root0[0], r_root[0])
+        root = root0[0].copy()
+        root[:, 1] = y
+        base = np.zeros((nf, 4, 4))
+        base[:, :3, :3] = r_root[0]
+        base[:, :3, 3] = root + np.einsum("fij,j->fi", r_root[0], self.sacro_offset)
+        base[:, 3, 3] = 1.0
+        return {"root": root, "r_root": r_root[0], "base": base, "distance": s_p, "yaw": yaw, "roll": roll,
+                "lateral": lat, "lead": lead, "ymax": ymax[0]}
+
+    def _ymax(self, path, s_p, yaw, roll, lat, det, feet):
+        """For candidate pelvis distance curves (C, F): the highest root (C, F) both legs reach, the root at
+        height 0 (C, F, 3) and the root rotations (C, F, 3, 3)."""
+        psi = path.heading(s_p)
+        r_root = axis_matrix(1, psi + yaw) @ axis_matrix(2, roll) @ axis_matrix(0, det.pelvis_pitch)
+        c, s = np.cos(psi), np.sin(psi)
+        g = path.point(s_p, 0.0, 0.0)
+        rz = self.root[2]
+        root0 = g + np.stack([c * lat + s * rz, np.zeros_like(c), -s * lat + c * rz], -1)
+        ymax = np.full(s_p.shape, np.inf)
+        for leg in LEGS:
+            hip0 = root0 + np.einsum("cfij,j->cfi", r_root, self.hip_offset[leg])
+            d = feet[leg]["ankle"] - hip0
+            h2 = d[..., 0] ** 2 + d[..., 2] ** 2
+            swing = feet[leg]["phase"].state == SWING
+            # a swinging leg may straighten fully (terminal swing); a stance leg keeps a little bend
+            r = np.where(swing, self.reach(leg, 0.0), self.reach(leg, det.heel_strike_knee_flexion))
+            yl = np.where(h2 < r * r, d[..., 1] + np.sqrt(np.maximum(r * r - h2, 0.0)), d[..., 1])
+            ymax = np.minimum(ymax, yl)
+        return ymax, root0, r_root
+
+    def _pelvis_height(self, plan, t, det, feet, ymax, root0, r_root):
+        """Root height (F,) m: crests where the stance knee bends ``stance_knee_flexion``, troughs where the legs'
+        reach allows in double support, never higher than either leg can reach (compass gait)."""
+        nf = len(t)
+        fi = lambda tt: np.clip(np.round(np.asarray(tt) * (nf - 1) / t[-1]).astype(int), 0, nf - 1)  # noqa: E731
+        mid = fi(plan.lift + 0.5 * (plan.strike - plan.lift))
+        stance_leg = 1 - plan.leg
+        y_mid = np.empty(plan.steps)
+        for leg in LEGS:
+            m = stance_leg == leg
+            k = mid[m]
+            hip0 = root0[k] + np.einsum("fij,j->fi", r_root[k], self.hip_offset[leg])
+            d = feet[leg]["ankle"][k] - hip0
+            r = self.reach(leg, det.stance_knee_flexion)
+            y_mid[m] = d[:, 1] + np.sqrt(np.maximum(r * r - d[:, 0] ** 2 - d[:, 2] ** 2, 0.0))
+        y_mid = np.minimum(y_mid, ymax[mid])
+        ds_a = fi(plan.strike)
+        ds_b = fi(np.concatenate([plan.lift[1:], [plan.t_end]]))
+        y_ds = np.array([ymax[a:b + 1].min() for a, b in zip(ds_a, ds_b)])  # one per step, not per frame
+        stand = min(self.reach(leg, det.stand_knee_flexion) for leg in LEGS)
+        rest_gap = self.root[1] - self.feet[LEFT].ankle[1]  # root above the ankle at rest, legs straight
+        y_stand = self.feet[LEFT].ankle[1] + rest_gap - (self.reach(LEFT, 0.0) - stand)
+        y_stand = min(y_stand, float(ymax[0]), float(ymax[-1]))
+        y_first = float(ymax[:fi(plan.lift[0]) + 1].min())
+        if not det.compass_gait:
+            flat = min(y_mid.min(), y_ds.min())
+            y_mid[:], y_ds[:] = flat, flat
+        times = np.concatenate([[0.0, 0.5 * plan.lift[0]], t[mid], 0.5 * (t[ds_a] + t[ds_b])[:-1], [plan.t_end]])
+        vals = np.concatenate([[y_stand, min(y_stand, y_first)], y_mid, y_ds[:-1], [y_stand]])
+        order = np.argsort(times, kind="stable")
+        times, vals = times[order], vals[order]
+        keep = np.concatenate([[True], np.diff(times) > 1e-9])
+        y = kochanek_bartels(times[keep], vals[keep], t, end_tangent="zero")
+        return np.minimum(y, ymax)
+
+    def _assemble(self, plan, t, rate, det, path, feet, pel):
+        sk = self.skeleton
+        nf = len(t)
+        rot = np.broadcast_to(np.eye(3), (nf, len(sk), 3, 3)).copy()
+        rot[:, 0] = pel["r_root"]
+        ok = np.zeros((nf, 2), bool)
+        curves = {"t": t, "pelvis": pel["root"], "pelvis_distance": pel["distance"], "pelvic_rotation": pel["yaw"],
+                  "pelvic_tilt": pel["roll"], "lateral": pel["lateral"]}
+        for leg in LEGS:
+            f = feet[leg]
+            q, info = self.limbs[leg].solve(f["ankle"], f["rot"], base=pel["base"],
+                                            reference=self._knee_reference(leg, feet, pel))
+            names = LEGS[leg]
+            m = quat_to_matrix(q)
+            # mid-swing the ankle goes back to neutral in joint space (keyframed, seed 7.4.1) instead of holding a
+            # ground-frame pitch; at lift-off and strike it meets the ground-frame foot again. Early in the swing a
+            # neutral ankle under a shank still leaning back would stub the toe: take the most neutral blend
+            # that keeps the foot above the ground.
+            m[:, 2] = self._swing_ankle(leg, f, pel, q)
+            for k in range(3):
+                rot[:, self.idx[names[k]]] = m[:, k]
+            rot[:, self.idx[names[3]]] = axis_matrix(0, -np.maximum(f["pitch"], 0.0))  # toes stay flat
+            ok[:, leg] = info.ok
+            side = "l" if leg == LEFT else "r"
+            curves.update({f"{side}_ankle_distance": f["distance"], f"{side}_ankle_height": f["height"],
+                           f"{side}_pitch": f["pitch"], f"{side}_state": f["phase"].state, f"{side}_ankle": f["ankle"]})
+        self._upper_body(rot, plan, t, det, pel["yaw"], pel["roll"])
+        clip = Clip(sk, matrix_to_quat(rot), pel["root"], rate, meta={"generator": "retarget.gait.walk"})
+        return WalkResult(clip, plan.timing, plan, det, path, curves, ok)
+
+    def _swing_ankle(self, leg, f, pel, q):
+        """Ankle local rotations (F, 3, 3): the IK's ground-frame foot in stance, blended toward neutral in swing."""
+        ph = f["phase"]
+        bump = np.where(ph.state == SWING, np.sin(np.pi * ph.u) ** 2, 0.0)
+        shank = self.limbs[leg].forward_transforms(q, pel["base"])[:, 1, :3, :3]
+        foot = self.feet[leg]
+        toe_rel = foot.toe - foot.ball
+        ball_rel, heel_rel = foot.ball - foot.ankle, foot.heel - foot.ankle
+        toe_rot = axis_matrix(0, -np.maximum(f["pitch"], 0.0))
+        best = quat_to_matrix(q[:, 2])
+        clearance = 0.02 * self.leg_length
+        for share in (0.25, 0.5, 0.75, 1.0):  # more neutral each round, where the toes and heel stay clear
+            qa = quat_slerp(q[:, 2], np.array([1.0, 0.0, 0.0, 0.0]), bump * share)
+            r = quat_to_matrix(qa)
+            world = shank @ r
+            ball = f["ankle"] + np.einsum("fij,j->fi", world, ball_rel)
+            toe = ball + np.einsum("fij,j->fi", world @ toe_rot, toe_rel)
+            heel = f["ankle"] + np.einsum("fij,j->fi", world, heel_rel)
+            low = np.minimum(np.minimum(toe[:, 1], heel[:, 1]), ball[:, 1]) - self.ground
+            okk = (low >= clearance) | (bump == 0.0)
+            best = np.where(okk[:, None, None], r, best)
+        return best
+
+    def _place_foot(self, path: Path, ph: LegPhase, foot: FootGeometry, dist, height, pitch):
+        """World ankle positions (F, 3) and foot orientations (F, 3, 3) from the ankle's path distance and height.
+        A stance foot is placed in the ground frame of its anchor so it stays put on a curved path too."""
+        stance = ph.state != SWING
+        # stance: the foot's own ground frame, the ankle offset within it; swing: the frame travels with the ankle
+        delta = np.where(stance, dist - ph.anchor, 0.0)
+        frame_d = np.where(stance, ph.anchor, dist)
+        psi = path.heading(frame_d)
+        g = path.point(frame_d, 0.0, 0.0)
+        c, s = np.cos(psi), np.sin(psi)
+        lz = foot.ankle[2] + delta
+        ankle = g + np.stack([c * foot.ankle[0] + s * lz, height, -s * foot.ankle[0] + c * lz], -1)
+        r = axis_matrix(1, psi) @ axis_matrix(0, pitch)
+        return ankle, r
+
+    def _upper_body(self, rot, plan, t, det, yaw, roll):
+        """Spine, head and arms: keyframed, interpolated with Kochanek-Bartels splines."""
+        i = self.idx
+        k = det.trunk_counter_rotation
+        if i["vl5"] is not None:
+            rot[:, i["vl5"]] = axis_matrix(0, -det.pelvis_pitch) @ axis_matrix(2, -roll) @ axis_matrix(1, -k * yaw)
+        if i["skullbase"] is not None:
+            rot[:, i["skullbase"]] = axis_matrix(1, -(1.0 - k) * yaw)
+        arms = dt.arm_swing(plan, t, det)
+        for name, ang in arms.items():
+            if i[name] is not None:
+                rot[:, i[name]] = axis_matrix(0, ang)
+
+
+def walk(*, height: float = 1.75, skeleton: Skeleton | None = None, speed=None, step_length=None, cadence=None,
+         t_ds=None, duration: float = 10.0, rate: float = 100.0, determinants: Determinants | None = None,
+         path: Path | None = None) -> WalkResult:
+    """A human walk: one of ``speed`` (m/s), ``step_length`` (m) or ``cadence`` (steps/min) and the rest follow
+    (eqs. 7.16-7.21) for a body of ``height`` m (the built-in H-Anim LOA 1 humanoid unless ``skeleton``)."""
+    sk = humanoid(1, height) if skeleton is None else skeleton
+    tm = make_timing(sk.height, speed=speed, step_length=step_length, cadence=cadence, t_ds=t_ds)
+    return Walker(sk).walk(tm, duration, rate, determinants, path)
