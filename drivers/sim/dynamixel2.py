@@ -23,16 +23,17 @@ class Dynamixel2Engine:
         self.bus = bus
         self._status_cache: dict[tuple[int, int, bytes], bytes] = {}
 
-    def status(self, servo, error: int = 0, params: bytes = b"") -> bytes:
+    def status(self, servo, error: int = 0, params: bytes = b"", sid: int | None = None) -> bytes:
         """A status packet from ``servo``; alert bit set while it has a hardware error. Cached: CRCs cost."""
         if servo.hw_error:
             error |= dx.ALERT
-        key = (servo.id, error, params)
+        sid = servo.id if sid is None else sid   # a reply to an ID change still comes from the old ID
+        key = (sid, error, params)
         pkt = self._status_cache.get(key)
         if pkt is None:
             if len(self._status_cache) > _CACHE_MAX:
                 self._status_cache.clear()
-            pkt = self._status_cache[key] = dx.encode_status(servo.id, error, params)
+            pkt = self._status_cache[key] = dx.encode_status(sid, error, params)
         return pkt
 
     def handle(self, frame: bytes) -> list[list[tuple[object, bytes]]]:
@@ -56,6 +57,7 @@ class Dynamixel2Engine:
             return slots
         replies = []
         for s in targets:
+            sid = s.id
             err, params, after = self._unicast(s, inst, p)
             if err is None:
                 continue
@@ -64,7 +66,7 @@ class Dynamixel2Engine:
                 if after:
                     after()
                 continue
-            replies.append((s, self.status(s, err, params)))
+            replies.append((s, self.status(s, err, params, sid)))
             if after:
                 after()
         return [replies] if replies else []

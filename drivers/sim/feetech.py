@@ -29,14 +29,15 @@ class FeetechEngine:
     def bad_instruction(self, servo) -> int | None:
         return None
 
-    def status(self, servo, error: int = 0, params: bytes = b"") -> bytes:
+    def status(self, servo, error: int = 0, params: bytes = b"", sid: int | None = None) -> bytes:
         error |= servo.hw_error
-        key = (servo.id, error, params)
+        sid = servo.id if sid is None else sid   # a reply to an ID change still comes from the old ID
+        key = (sid, error, params)
         pkt = self._cache.get(key)
         if pkt is None:
             if len(self._cache) > 8192:
                 self._cache.clear()
-            pkt = self._cache[key] = self.codec.encode_status(servo.id, error, params)
+            pkt = self._cache[key] = self.codec.encode_status(sid, error, params)
         return pkt
 
     def handle(self, frame: bytes) -> list[list[tuple[object, bytes]]]:
@@ -54,12 +55,13 @@ class FeetechEngine:
         targets = bus.listening() if bcast else bus.listeners(dev_id)
         replies = []
         for s in targets:
+            sid = s.id
             err, params, reply_kind = self._one(s, inst, p)
             if err is None or bcast:
                 continue
             level = s.status_level
             if reply_kind == "ping" or (reply_kind == "read" and level >= 1) or level >= 2:
-                replies.append((s, self.status(s, err, params)))
+                replies.append((s, self.status(s, err, params, sid)))
         for fn in self.after:
             fn()
         self.after.clear()
