@@ -70,6 +70,13 @@ def movable_joints(skel: Skeleton) -> np.ndarray:
     return np.flatnonzero((rng >= MOVABLE_RANGE) & (np.arange(len(skel)) > 0))
 
 
+def _longest_bone(skel: Skeleton, j: int) -> float:
+    p = skel.parents[j]
+    lens = [np.linalg.norm(skel.centers[j] - skel.centers[p])]
+    lens += [np.linalg.norm(skel.centers[c] - skel.centers[j]) for c in np.flatnonzero(skel.parents == j)]
+    return float(max(lens))
+
+
 def _threshold(skel: Skeleton, j: int, radius: float) -> float:
     p = skel.parents[j]
     lens = [np.linalg.norm(skel.centers[j] - skel.centers[p])]
@@ -112,7 +119,10 @@ def bind(skin, reach: float | None = None, thresholds: dict | None = None) -> Bi
         if len(near) == 0:
             continue
         dj = np.linalg.norm(v[near] - skel.centers[j], axis=1)
-        radius = float(np.percentile(dj, 2))
+        local = dj < _longest_bone(skel, j)  # the body around this joint, not stray far-off vertices
+        if not np.any(local):
+            continue
+        radius = float(np.percentile(dj[local], 2))
         t = float(thresholds[skel.names[j]]) if thresholds and skel.names[j] in thresholds else \
             _threshold(skel, j, radius)
         if t <= radius:

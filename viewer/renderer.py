@@ -77,6 +77,7 @@ class Renderer:
             raise ViewerError(f"skin has {len(skin.skeleton)} bones; the shader holds at most {MAX_BONES}")
         if method not in ("lbs", "dqs"):
             raise ViewerError(f"unknown skinning method {method!r} (lbs or dqs)")
+        self._own_ctx = ctx is None
         self.ctx = ctx or create_context()
         self.skin, self.size, self.method, self.color = skin, tuple(size), method, color
         ctx = self.ctx
@@ -152,14 +153,15 @@ class Renderer:
         self.upload(matrices, offsets)
         self.capture_prog["u_method"].value = 0 if self.method == "lbs" else 1
         out = self.ctx.buffer(reserve=self.n_vertices * 24)
+        self._targets()[0].use()  # EGL has no default framebuffer: even a rasterless draw needs one bound
         self.capture_vao.transform(out, mode=moderngl.POINTS, vertices=self.n_vertices)
         data = np.frombuffer(out.read(), "f4").reshape(self.n_vertices, 6)
         out.release()
         return data[:, :3].astype(float), data[:, 3:].astype(float)
 
     # --- drawing --------------------------------------------------------------------------------------------
-    def render(self, state: FrameState, camera: OrbitCamera, floor_center=None) -> np.ndarray:
-        """The frame as an (h, w, 3) uint8 image, top row first."""
+    def render(self, state: FrameState, camera: OrbitCamera, floor_center=None, floor: bool = True) -> np.ndarray:
+        """The frame as an (h, w, 3) uint8 image, top row first; ``floor`` False leaves out floor and shadow."""
         fbo, resolve = self._targets()
         ctx = self.ctx
         fbo.use()
@@ -174,7 +176,8 @@ class Renderer:
         self.floor_prog["u_view_proj"].write(_mat(vp))
         self.floor_prog["u_center"].value = (float(centre[0]), float(centre[2]))
         self.floor_prog["u_extent"].value = float(max(6.0, 3 * camera.distance))
-        self.floor_vao.render(moderngl.TRIANGLE_STRIP)
+        if floor:
+            self.floor_vao.render(moderngl.TRIANGLE_STRIP)
         # shadow, then the lit body
         p = self.skin_prog
         p["u_view_proj"].write(_mat(vp))
@@ -188,7 +191,8 @@ class Renderer:
         p["u_shadow_color"].value = (0.58, 0.59, 0.62)
         ctx.depth_func = "<="
         p["u_pass"].value = 1
-        self.skin_vao.render(moderngl.TRIANGLES)
+        if floor:
+            self.skin_vao.render(moderngl.TRIANGLES)
         ctx.depth_func = "<"
         p["u_pass"].value = 0
         self.skin_vao.render(moderngl.TRIANGLES)
@@ -229,7 +233,14 @@ class Renderer:
         self.ctx.enable(moderngl.DEPTH_TEST)
 
     def release(self) -> None:
-        self.ctx.release()
+        """Free the GPU objects (and the context, when this renderer made it)."""
+        for obj in (self.skin_vao, self.capture_vao, self.floor_vao, self.bones, self.dquats, self.vbo_pos,
+                    self.vbo_nrm, self.vbo_off, self.vbo_jnt, self.vbo_wgt, self.ibo, self._line_buf):
+            obj.release()
+        for fb in {id(f): f for f in (self._fbo, self._resolve) if f is not None}.values():
+            fb.release()
+        if self._own_ctx:
+            self.ctx.release()
 
 
 def _to_ndc(p, vp):

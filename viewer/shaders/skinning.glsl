@@ -32,7 +32,7 @@ void skin(out vec3 pos, out vec3 nrm) {
         float n = length(br);
         br /= n; bd /= n;
         // translation 2 * (bd * conj(br)).xyz with quaternions stored (w, x, y, z)
-        vec3 t = 2.0 * (br.x * bd.yzw - bd.x * br.yzw + cross(bd.yzw, br.yzw));
+        vec3 t = 2.0 * (br.x * bd.yzw - bd.x * br.yzw + cross(br.yzw, bd.yzw));
         pos = qrot(br, p) + t;
         nrm = normalize(qrot(br, in_normal));
     }
