@@ -270,7 +270,7 @@ class SimServo:
             c = self.model.center
             return direction * (goal - offset - c) + c
         if self.family == "sts":
-            if lo or hi != 4095:
+            if lo or hi:   # both 0 turns limits off (wheel/multi-turn setups)
                 goal = min(max(goal, lo), hi)
             return float((goal + offset) % 4096)
         return float(min(max(goal, lo), hi) if (lo or hi) else goal)
