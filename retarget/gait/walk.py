@@ -42,6 +42,17 @@ class WalkResult:
     ik_ok: np.ndarray | None = None             # (F, 2) each leg's IK landed exactly on its target
 
 
+def smooth_upper(x: np.ndarray, half: int) -> np.ndarray:
+    """A smooth curve (F,) at or above ``x`` (F,): the running maximum over +-half frames, then the running mean
+    over the same window (each mean only averages maxima that already cover the centre frame)."""
+    if half < 1 or len(x) < 2:
+        return x
+    pad = np.pad(x, half, mode="edge")
+    win = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
+    dil = np.pad(win.max(axis=1), half, mode="edge")
+    return np.lib.stride_tricks.sliding_window_view(dil, 2 * half + 1).mean(axis=1)
+
+
 class Walker:
     """The parts of a walk that depend only on the skeleton: limbs, foot geometry, leg length. Reuse one to
     generate many walks on the same body."""
@@ -78,6 +89,7 @@ class Walker:
         """A walk from standing to standing lasting ``duration`` s, sampled at ``rate`` Hz."""
         det = Determinants() if det is None else det
         path = Path.straight() if path is None else path
+        self.rate = rate
         if not rate > 0:
             raise RetargetError(f"frame rate must be positive, got {rate}")
         if not duration > 0:
@@ -210,6 +222,9 @@ class Walker:
         times, vals = times[order], vals[order]
         keep = np.concatenate([[True], np.diff(times) > 1e-9])
         y = kochanek_bartels(times[keep], vals[keep], t, end_tangent="zero")
+        # lower the curve smoothly wherever it would overreach (a plain clamp would kink it: ZMP spikes)
+        over = np.maximum(y - ymax, 0.0)
+        y = y - smooth_upper(over, max(1, int(round(0.05 * self.rate))))
         return np.minimum(y, ymax)
 
     def _assemble(self, plan, t, rate, det, path, feet, pel):
@@ -222,8 +237,7 @@ class Walker:
                   "pelvic_tilt": pel["roll"], "lateral": pel["lateral"]}
         for leg in LEGS:
             f = feet[leg]
-            q, info = self.limbs[leg].solve(f["ankle"], f["rot"], base=pel["base"],
-                                            reference=self._knee_reference(leg, feet, pel))
+            q, ok[:, leg] = self._solve_leg(leg, f, feet, pel)
             names = LEGS[leg]
             m = quat_to_matrix(q)
             # mid-swing the ankle goes back to neutral in joint space (keyframed, seed 7.4.1) instead of holding a
@@ -234,13 +248,35 @@ class Walker:
             for k in range(3):
                 rot[:, self.idx[names[k]]] = m[:, k]
             rot[:, self.idx[names[3]]] = axis_matrix(0, -np.maximum(f["pitch"], 0.0))  # toes stay flat
-            ok[:, leg] = info.ok
             side = "l" if leg == LEFT else "r"
             curves.update({f"{side}_ankle_distance": f["distance"], f"{side}_ankle_height": f["height"],
                            f"{side}_pitch": f["pitch"], f"{side}_state": f["phase"].state, f"{side}_ankle": f["ankle"]})
         self._upper_body(rot, plan, t, det, pel["yaw"], pel["roll"])
         clip = Clip(sk, matrix_to_quat(rot), pel["root"], rate, meta={"generator": "retarget.gait.walk"})
         return WalkResult(clip, plan.timing, plan, det, path, curves, ok)
+
+    def _solve_leg(self, leg, f, feet, pel):
+        """Hip, knee and ankle rotations (F, 3, 4) from the IK and whether each frame landed exactly (F,).
+
+        Stance frames: position + orientation (the foot lies on the ground). Swing frames: position only with the
+        knee towards the foot's heading, so the knee's swivel never jumps to satisfy an ankle limit; the ankle then
+        takes the ground-frame foot orientation relative to the shank."""
+        limb = self.limbs[leg]
+        sw = f["phase"].state == SWING
+        ref = self._knee_reference(leg, feet, pel)
+        q = np.empty((len(sw), 3, 4))
+        ok = np.zeros(len(sw), bool)
+        st = ~sw
+        if st.any():
+            q[st], info = limb.solve(f["ankle"][st], f["rot"][st], base=pel["base"][st], reference=ref[st])
+            ok[st] = info.ok
+        if sw.any():
+            qs, info = limb.solve(f["ankle"][sw], base=pel["base"][sw], reference=ref[sw])
+            shank = limb.forward_transforms(qs, pel["base"][sw])[:, 1, :3, :3]
+            qs[:, 2] = matrix_to_quat(np.swapaxes(shank, -1, -2) @ f["rot"][sw])
+            q[sw] = qs
+            ok[sw] = info.ok
+        return q, ok
 
     def _swing_ankle(self, leg, f, pel, q):
         """Ankle local rotations (F, 3, 3): the IK's ground-frame foot in stance, blended toward neutral in swing."""
@@ -251,19 +287,20 @@ class Walker:
         toe_rel = foot.toe - foot.ball
         ball_rel, heel_rel = foot.ball - foot.ankle, foot.heel - foot.ankle
         toe_rot = axis_matrix(0, -np.maximum(f["pitch"], 0.0))
-        best = quat_to_matrix(q[:, 2])
         clearance = 0.02 * self.leg_length
-        for share in (0.25, 0.5, 0.75, 1.0):  # more neutral each round, where the toes and heel stay clear
-            qa = quat_slerp(q[:, 2], np.array([1.0, 0.0, 0.0, 0.0]), bump * share)
-            r = quat_to_matrix(qa)
+        shares = np.linspace(0.0, 1.0, 9)
+        feasible = np.zeros(len(bump))
+        for share in shares[1:]:  # the most neutral blend that keeps toes, ball and heel clear of the ground
+            r = quat_to_matrix(quat_slerp(q[:, 2], np.array([1.0, 0.0, 0.0, 0.0]), bump * share))
             world = shank @ r
             ball = f["ankle"] + np.einsum("fij,j->fi", world, ball_rel)
             toe = ball + np.einsum("fij,j->fi", world @ toe_rot, toe_rel)
             heel = f["ankle"] + np.einsum("fij,j->fi", world, heel_rel)
             low = np.minimum(np.minimum(toe[:, 1], heel[:, 1]), ball[:, 1]) - self.ground
-            okk = (low >= clearance) | (bump == 0.0)
-            best = np.where(okk[:, None, None], r, best)
-        return best
+            feasible = np.where(low >= clearance, share, feasible)
+        # a smooth share that never exceeds the feasible one (erode, then average over the same window)
+        share = -smooth_upper(-feasible, max(1, int(round(0.04 * self.rate))))
+        return quat_to_matrix(quat_slerp(q[:, 2], np.array([1.0, 0.0, 0.0, 0.0]), bump * share))
 
     def _place_foot(self, path: Path, ph: LegPhase, foot: FootGeometry, dist, height, pitch):
         """World ankle positions (F, 3) and foot orientations (F, 3, 3) from the ankle's path distance and height.

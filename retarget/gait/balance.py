@@ -1,0 +1,136 @@
+"""Balance of a generated motion: centre of mass, the cart-table ZMP and its margin inside the support polygon.
+
+Cart-table model (Kajita): with the centre of mass c at height z_c above flat ground, the zero-moment point is
+``p = c - (z_c / g) * c''`` (horizontal components). The support polygon is the convex hull of the parts of the feet
+on the ground: the whole sole when flat, the heel strip in the heel rocker, the ball and toes in heel-off. The
+margin is the ZMP's distance inside the polygon's boundary (m, negative outside).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from rig import Clip
+
+from .phases import FLAT, HEEL_OFF, HEEL_ROCKER, LEFT, RIGHT
+
+G = 9.81
+
+#: segment masses as fractions of body mass (Winter, Biomechanics of Human Movement, table 4.1) with
+#: (proximal point, distal point, centre of mass as a fraction of the way from proximal to distal)
+HUMAN_SEGMENTS = {
+    "head": (0.081, "skullbase", "skull_vertex", 0.5),
+    "trunk": (0.355, "vl5", "skullbase", 0.5),
+    "pelvis": (0.142, "sacroiliac", "sacroiliac", 0.0),
+    "l_upperarm": (0.028, "l_shoulder", "l_elbow", 0.436), "r_upperarm": (0.028, "r_shoulder", "r_elbow", 0.436),
+    "l_forearm": (0.016, "l_elbow", "l_radiocarpal", 0.43), "r_forearm": (0.016, "r_elbow", "r_radiocarpal", 0.43),
+    "l_hand": (0.006, "l_radiocarpal", "l_hand_tip", 0.5), "r_hand": (0.006, "r_radiocarpal", "r_hand_tip", 0.5),
+    "l_thigh": (0.100, "l_hip", "l_knee", 0.433), "r_thigh": (0.100, "r_hip", "r_knee", 0.433),
+    "l_shank": (0.0465, "l_knee", "l_talocrural", 0.433), "r_shank": (0.0465, "r_knee", "r_talocrural", 0.433),
+    "l_foot": (0.0145, "l_heel", "l_toe_tip", 0.5), "r_foot": (0.0145, "r_heel", "r_toe_tip", 0.5),
+}
+
+
+def centre_of_mass(clip: Clip, fractions: dict | None = None) -> np.ndarray:
+    """Whole-body centre of mass (F, 3), m, from segment masses (``fractions``: segment -> mass share, overriding
+    the human table; segments whose points the skeleton lacks are left out and the rest renormalised)."""
+    sk = clip.skeleton
+    pos = clip.positions()
+    sites = clip.site_positions()
+    site_names = [s.name for s in sk.sites]
+
+    def point(name):
+        if name in sk:
+            return pos[:, sk.index(name)]
+        if name in site_names:
+            return sites[:, site_names.index(name)]
+        return None
+
+    total = np.zeros((clip.frames, 3))
+    mass = 0.0
+    for seg, (m, a, b, f) in HUMAN_SEGMENTS.items():
+        m = (fractions or {}).get(seg, m)
+        pa, pb = point(a), point(b)
+        if pa is None or pb is None or m <= 0:
+            continue
+        total += m * (pa + f * (pb - pa))
+        mass += m
+    return total / mass
+
+
+def zmp(com: np.ndarray, rate: float, ground: float = 0.0) -> np.ndarray:
+    """Cart-table ZMP (F, 2) = (x, z) on the ground from the centre of mass (F, 3) sampled at ``rate`` Hz."""
+    dt = 1.0 / rate
+    acc = np.gradient(np.gradient(com, dt, axis=0), dt, axis=0)
+    zc = com[:, 1:2] - ground
+    return com[:, [0, 2]] - zc / G * acc[:, [0, 2]]
+
+
+def support_points(clip: Clip, states: dict, foot_width: float) -> tuple[np.ndarray, np.ndarray]:
+    """Corners (F, 8, 2) of each foot's ground contact (x, z) and which are in contact (F, 8)."""
+    sk = clip.skeleton
+    sites = clip.site_positions()
+    pos = clip.positions()
+    names = [s.name for s in sk.sites]
+    pts = np.zeros((clip.frames, 8, 2))
+    on = np.zeros((clip.frames, 8), bool)
+    for k, leg in enumerate((LEFT, RIGHT)):
+        side = "l" if leg == LEFT else "r"
+        heel = sites[:, names.index(f"{side}_heel")][:, [0, 2]]
+        toe = sites[:, names.index(f"{side}_toe_tip")][:, [0, 2]]
+        ball = pos[:, sk.index(f"{side}_metatarsophalangeal")][:, [0, 2]]
+        axis = toe - heel
+        length = np.linalg.norm(axis, axis=1, keepdims=True)
+        a = axis / np.maximum(length, 1e-9)
+        n = np.stack([-a[:, 1], a[:, 0]], -1) * (0.5 * foot_width)
+        st = states[leg]
+        # the ball's distance along the foot, projected (the foot may be pitched about it)
+        ball_d = np.einsum("fi,fi->f", ball - heel, a)[:, None]
+        back = np.where((st == HEEL_OFF)[:, None], heel + ball_d * a, heel)
+        front = np.where((st == HEEL_ROCKER)[:, None], heel + 0.2 * length * a, toe)
+        if np.any(st == HEEL_OFF):  # rolled over the ball, the sole's contact starts at the ball
+            back = np.where((st == HEEL_OFF)[:, None], ball, back)
+        pts[:, 4 * k:4 * k + 4] = np.stack([back - n, back + n, front + n, front - n], 1)
+        contact = (st == FLAT) | (st == HEEL_ROCKER) | (st == HEEL_OFF)
+        on[:, 4 * k:4 * k + 4] = contact[:, None]
+    return pts, on
+
+
+_PAIRS = np.array([(i, j) for i in range(8) for j in range(i + 1, 8)])
+
+
+def polygon_margin(points: np.ndarray, valid: np.ndarray, p: np.ndarray) -> np.ndarray:
+    """Signed distance (F,) m of points p (F, 2) inside the convex hull of ``points`` (F, K<=8, 2) where ``valid``;
+    positive inside, negative outside, -inf with nothing on the ground."""
+    f = len(p)
+    first = np.argmax(valid, axis=1)
+    filler = points[np.arange(f), first]
+    pts = np.where(valid[..., None], points, filler[:, None])
+    a, b = pts[:, _PAIRS[:, 0]], pts[:, _PAIRS[:, 1]]  # (F, E, 2)
+    e = b - a
+    le = np.linalg.norm(e, axis=-1)
+    rel = pts[:, None, :, :] - a[:, :, None, :]  # (F, E, 8, 2)
+    cross = e[..., None, 0] * rel[..., 1] - e[..., None, 1] * rel[..., 0]
+    tol = 1e-9
+    pos_side = np.all(cross >= -tol, axis=-1)
+    neg_side = np.all(cross <= tol, axis=-1)
+    hull = (pos_side | neg_side) & (le > 1e-9)
+    sign = np.where(pos_side, 1.0, -1.0)
+    rp = p[:, None, :] - a
+    d = sign * (e[..., 0] * rp[..., 1] - e[..., 1] * rp[..., 0]) / np.maximum(le, 1e-12)
+    d = np.where(hull, d, np.inf)
+    m = d.min(axis=1)
+    # a hull of one point or a segment has no inside: measure the distance to it, negative
+    degenerate = ~np.isfinite(m)
+    if degenerate.any():
+        m[degenerate] = -np.min(np.linalg.norm(pts[degenerate] - p[degenerate, None], axis=-1), axis=1)
+    m[~valid.any(axis=1)] = -np.inf
+    return m
+
+
+def zmp_margin(clip: Clip, states: dict, foot_width: float, ground: float = 0.0, fractions=None) -> dict:
+    """ZMP trajectory and its margin inside the support polygon: {"com", "zmp", "margin" (F,), "min_margin"}."""
+    com = centre_of_mass(clip, fractions)
+    z = zmp(com, clip.rate, ground)
+    pts, on = support_points(clip, states, foot_width)
+    margin = polygon_margin(pts, on, z)
+    return {"com": com, "zmp": z, "margin": margin, "min_margin": float(margin.min())}
