@@ -74,6 +74,9 @@ def _probe(port: str, protocol: str, baud: int, ids) -> list[dict]:
 def _hint(port: str, protocol: str, baud: int, ids) -> str:
     """Why nothing answered: another protocol at this baud, or this protocol at another baud."""
     few = [i for i in ids if i <= 20] or list(ids)[:20]
+    for b in candidate_bauds(protocol):
+        if b != baud and _probe(port, protocol, b, few):
+            return f"servos there answer at {b} baud: use --baud {b}"
     for other in PROTOCOL_FAMILY:
         if other == protocol:
             continue
@@ -83,7 +86,7 @@ def _hint(port: str, protocol: str, baud: int, ids) -> str:
             continue
         if any(not r["model"].startswith("unknown") for r in rows):  # Dynamixel 1.0 and Feetech share packets
             return f"servos there answer {other}, not {protocol}: use --protocol {other}"
-    return "check power and cabling, or try --all-bauds (and another --protocol)"
+    return "check power and cabling, and the IDs you asked for (--ids)"
 
 
 def scan(port: str = typer.Option(..., "--port", help="Device path, pty path or sim:// URL"),
@@ -152,14 +155,20 @@ def servo_write(port: str = typer.Argument(..., help="Device path, pty path or s
 # ---- calibrate ------------------------------------------------------------------------------------------------
 
 class Lines:
-    """stdin lines on a thread, so the bus can be sampled while a person moves the joints (EOF reads as Enter)."""
+    """stdin lines on a thread, so the bus can be sampled while a person moves the joints (EOF reads as Enter).
+
+    A line is read only once one is asked for, so what comes in answers the prompt on screen, not an earlier one.
+    """
 
     def __init__(self, stream):
         self.q: queue.Queue = queue.Queue()
+        self.want = threading.Semaphore(0)
+        self.asked = False
         threading.Thread(target=self._pump, args=(stream,), daemon=True).start()
 
     def _pump(self, stream):
         while True:
+            self.want.acquire()
             try:
                 line = stream.readline()
             except (OSError, ValueError):
@@ -170,10 +179,15 @@ class Lines:
 
     def get(self, timeout: float) -> str | None:
         """The next line (``""`` at end of input), or None if none came within ``timeout`` s."""
+        if not self.asked:
+            self.asked = True
+            self.want.release()
         try:
-            return self.q.get(timeout=timeout)
+            line = self.q.get(timeout=timeout)
         except queue.Empty:
             return None
+        self.asked = False
+        return line
 
 
 def _say(msg: str) -> None:
@@ -264,7 +278,7 @@ def calibrate(profile_path: Path = typer.Argument(..., metavar="PROFILE", help="
             answer = lines.get(timeout=3600.0) or ""
             if answer.strip().lower() not in ("y", "yes"):
                 _say("not written (the servos' Homing_Offset is 0 until the profile is used again)")
-                raise typer.Exit(1)
+                return
         for group, acts in groups:
             for a in acts:  # the seam goes to the middle of the arc the joint never visits, in the servo itself
                 if result[a.name].homing_offset:

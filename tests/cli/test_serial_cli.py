@@ -1,0 +1,213 @@
+"""`marionette scan`, `servo read|write` and `calibrate` against simulated servos, as a user runs them."""
+import math
+import shutil
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from drivers.bus import open_bus
+from drivers.calibration import read_calibration, write_calibration
+from drivers.motors import Joint, MotorGroup
+from drivers.sim import bus_for_url, forget
+
+PROFILES = Path(__file__).resolve().parents[2] / "profiles"
+TICKS_PER_RAD = 4096 / (2 * math.pi)
+
+
+@pytest.fixture
+def url(request):
+    """A fresh named simulated bus of 20 XL430s for this test."""
+    u = f"sim://dynamixel2?model=xl430-w250&ids=1-20&name={request.node.name}"
+    forget(u)
+    yield u
+    forget(u)
+
+
+def test_scan_json_lists_id_model_and_number(cli, url):
+    r = cli("scan", "--port", url, "--protocol", "dynamixel2", "--ids", "0-25", "--json")
+    assert r.code == 0, r.err
+    rows = r.json()
+    assert rows == [{"id": i, "model": "xl430-w250", "model_number": 1060} for i in range(1, 21)]
+
+
+def test_scan_with_the_wrong_protocol_or_baud_says_what_to_use(cli, url):
+    r = cli("scan", "--port", url, "--protocol", "dynamixel1", "--ids", "1-3", "--json")
+    assert r.code == 0 and r.json() == []
+    assert "answer dynamixel2, not dynamixel1: use --protocol dynamixel2" in r.err
+    r = cli("scan", "--port", url, "--protocol", "dynamixel2", "--baud", "57600", "--ids", "1-3", "--json")
+    assert r.json() == [] and "answer at 1000000 baud: use --baud 1000000" in r.err
+    r = cli("scan", "--port", url, "--protocol", "dynamixel2", "--all-bauds", "--ids", "1-2", "--json")
+    assert r.json() == [{"id": i, "model": "xl430-w250", "model_number": 1060, "baud": 1000000} for i in (1, 2)]
+
+
+def test_servo_read_and_write_by_register_name(cli, url):
+    r = cli("servo", "write", url, "3", "Goal_Position", "2500", "--protocol", "dynamixel2")
+    assert r.code == 0, r.err
+    assert bus_for_url(url).servo(3).get("Goal_Position") == 2500
+    r = cli("servo", "read", url, "3", "Goal_Position", "--protocol", "dynamixel2", "--json")
+    assert r.json() == {"id": 3, "register": "Goal_Position", "value": 2500}
+    assert cli("servo", "read", url, "3", "Model_Number", "--protocol", "dynamixel2").out.strip() == "1060"
+
+
+def test_servo_write_refusals_are_one_line_exit_2_and_send_nothing(cli, url):
+    sim = bus_for_url(url)
+    r = cli("servo", "write", url, "3", "Goal_Position", "5000", "--protocol", "dynamixel2")
+    assert r.code == 2 and "outside ID 3's limits 0..4095" in r.err and len(r.err.strip().splitlines()) == 1
+    assert sim.servo(3).get("Goal_Position") == 2048
+    r = cli("servo", "write", url, "3", "Goal_Pos", "1", "--protocol", "dynamixel2")
+    assert r.code == 2 and "no register 'Goal_Pos'" in r.err
+    assert cli("servo", "write", url, "3", "Torque_Enable", "1", "--protocol", "dynamixel2").code == 0
+    r = cli("servo", "write", url, "3", "Operating_Mode", "4", "--protocol", "dynamixel2")
+    assert r.code == 2 and "EEPROM, writable only with torque off" in r.err
+    r = cli("servo", "read", url, "30", "Present_Position", "--protocol", "dynamixel2")
+    assert r.code == 2 and "no status packet from ID 30" in r.err and "Traceback" not in r.err
+
+
+def test_servo_read_of_a_missing_port(cli):
+    r = cli("servo", "read", "/nonexistent/ttyUSB7", "1", "Present_Position", "--protocol", "dynamixel2")
+    assert r.code == 2 and "no such port /nonexistent/ttyUSB7" in r.err
+
+
+# ---- calibrate -------------------------------------------------------------------------------------------------
+
+ARM = """# a three-joint test arm
+[robot]
+name = "test-arm"
+kind = "puppet"
+safe_state = "torque_off"
+
+[body]
+loa = 1
+height = 0.9
+
+[buses.arm]
+port = "{url}"
+protocol = "dynamixel2"
+
+[actuators.shoulder]  # keep me
+bus = "arm"
+id = 1
+joint = "l_shoulder"
+axis = "x"
+lower = -1.0
+upper = 1.0
+
+[actuators.elbow]
+bus = "arm"
+id = 2
+joint = "l_elbow"
+axis = "x"
+lower = -2.0
+upper = 0.0
+
+[actuators.wrist]
+bus = "arm"
+id = 3
+joint = "l_radiocarpal"
+axis = "x"
+lower = -1.0
+upper = 1.0
+"""
+
+
+class Hand:
+    """calibrate's stdin: before each line the CLI waits for, a person's hand puts the joints in a pose."""
+
+    def __init__(self, sim, steps):
+        self.sim, self.steps = sim, list(steps)
+
+    def readline(self):
+        if not self.steps:
+            return ""
+        poses, line = self.steps.pop(0)
+        for i, a in poses.items():
+            self.sim.servo(i).move_by_hand(a)
+        time.sleep(0.002)  # the servos refresh Present_Position once per 1 ms control period
+        return line
+
+
+def _arm(tmp_path, url):
+    p = tmp_path / "arm.toml"
+    p.write_text(ARM.format(url=url))
+    return p
+
+
+def test_calibrate_captures_zero_direction_and_range_and_writes_the_profile(cli, url, tmp_path, monkeypatch):
+    sim = bus_for_url(url)
+    p = _arm(tmp_path, url)
+    zero = {1: 0.3, 2: -0.4, 3: 1.0}                  # raw horn angles at the joints' zero pose
+    sign = {1: 1, 2: -1, 3: 1}                         # the elbow servo is mounted reversed
+    lo = {1: -1.1, 2: -2.1, 3: -1.05}                  # joint-angle travel a person sweeps through
+    hi = {1: 1.1, 2: 0.05, 3: 1.05}
+    horn = lambda joint: {i: zero[i] + sign[i] * joint[i] for i in zero}  # noqa: E731
+    monkeypatch.setattr(sys, "stdin", Hand(sim, [
+        (horn({1: 0, 2: 0, 3: 0}), "\n"),              # [1/3] zero pose
+        (horn({1: 0.2, 2: 0.2, 3: 0.2}), "\n"),        # [2/3] a little toward the upper limits
+        (horn(lo), "\n"), (horn(hi), "\n"),            # [3/3] both ends of the travel
+        (horn({1: 0, 2: 0, 3: 0}), "done\n"),
+    ]))
+    r = cli("calibrate", p, "--yes")
+    assert r.code == 0, r.err
+    assert "[1/3] zero" in r.err and "[3/3] range" in r.err and "ticks of travel so far" in r.err
+    assert "# keep me" in p.read_text() and "# a three-joint test arm" in p.read_text()
+    cals = read_calibration(p)
+    assert [cals[n].direction for n in ("shoulder", "elbow", "wrist")] == [1, -1, 1]
+    assert not any(sim.servo(i).torque for i in (1, 2, 3))  # left in the safe state
+    # What a user notices: with the new calibration the joints read in radians from their zero pose.
+    joints = [Joint("shoulder", 1, -1.0, 1.0, 3.0, cals["shoulder"]), Joint("elbow", 2, -2.0, 0.0, 3.0, cals["elbow"]),
+              Joint("wrist", 3, -1.0, 1.0, 3.0, cals["wrist"])]
+    with MotorGroup(open_bus(url, "dynamixel2"), joints) as g:
+        for pose in ({1: 0.0, 2: 0.0, 3: 0.0}, {1: 0.5, 2: -1.5, 3: -0.7}, {1: -1.0, 2: -0.3, 3: 1.0}):
+            for i, a in horn(pose).items():
+                sim.servo(i).move_by_hand(a)
+            time.sleep(0.002)
+            assert np.allclose(g.read(), [pose[1], pose[2], pose[3]], atol=2 / TICKS_PER_RAD)
+        assert np.allclose(g.lower, [-1.0, -2.0, -1.0]) and np.allclose(g.upper, [1.0, 0.0, 1.0])
+    # the middle of each travel sits at tick 2048, the seam opposite it (Homing_Offset holds the difference)
+    for n in ("shoulder", "elbow", "wrist"):
+        c = cals[n]
+        assert abs((c.range_min + c.range_max) / 2 - 2048) <= 1 and not c.crosses_seam
+
+
+def test_calibrate_without_yes_asks_and_no_keeps_the_profile(cli, url, tmp_path, monkeypatch):
+    sim = bus_for_url(url)
+    p = _arm(tmp_path, url)
+    before = p.read_text()
+    monkeypatch.setattr(sys, "stdin", Hand(sim, [({}, "\n"), ({1: 0.1, 2: 0.1, 3: 0.1}, "\n"), ({}, "done\n"),
+                                                 ({}, "n\n")]))
+    r = cli("calibrate", p)
+    assert r.code == 0 and "write this calibration into" in r.err and "not written" in r.err
+    assert p.read_text() == before
+
+
+def test_calibrate_names_a_missing_servo_and_leaves_torque_off(cli, url, tmp_path, monkeypatch):
+    sim = bus_for_url(url)
+    sim.servo(1).set("Torque_Enable", 1)
+    sim.unplug(2)
+    p = _arm(tmp_path, url)
+    monkeypatch.setattr(sys, "stdin", Hand(sim, []))
+    r = cli("calibrate", p, "--yes")
+    assert r.code == 2 and "no answer from elbow (ID 2)" in r.err
+    assert not sim.servo(1).torque
+
+
+def test_lerobot_export_and_import_through_the_profile(cli, url, tmp_path):
+    from drivers.calibration import JointCalibration
+    p = _arm(tmp_path, url)
+    cal = {"shoulder": JointCalibration(zero=2100, direction=1, range_min=1400, range_max=2800, homing_offset=15),
+           "elbow": JointCalibration(zero=2048, direction=-1, range_min=1000, range_max=3096)}
+    write_calibration(p, cal)
+    j = tmp_path / "arm.json"
+    assert cli("calibrate", p, "--export-lerobot", j).code == 0
+    q = tmp_path / "other.toml"
+    shutil.copy(p, q)
+    q.write_text(q.read_text().split("\n# Written by")[0])  # the same arm with no calibration yet
+    assert read_calibration(q) == {}
+    r = cli("calibrate", q, "--import-lerobot", j)
+    assert r.code == 0, r.err
+    got = read_calibration(q)
+    assert got["elbow"] == cal["elbow"] and got["shoulder"].homing_offset == 15
+    assert got["shoulder"].range_min == 1400 and got["shoulder"].zero == 2100  # 2100 is mid-range
