@@ -1,0 +1,131 @@
+"""Injected faults as a driver meets them: lost, corrupted, late and garbled replies, unplugged servos, bad specs."""
+import dynamixel_sdk as dxl
+import pytest
+
+import drivers.sim as sim
+from drivers import BusError
+from drivers.codec import ProtocolError
+from drivers.codec import dynamixel2 as dx
+from drivers.sim import Faults, SimBus
+
+
+class Clock:
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
+@pytest.fixture
+def sdk():
+    """(PortHandler, PacketHandler, SimBus) on a fresh 4-servo URL bus."""
+    url = "sim://dynamixel2?name=faults"
+    bus = sim.register(url, SimBus("dynamixel2", "xl430-w250", "1-4"))
+    port = sim.url_port_handler(dxl.PortHandler, url)
+    assert port.openPort()
+    yield port, dxl.PacketHandler(2.0), bus
+    port.closePort()
+    sim.forget(url)
+
+
+def test_dropped_reply_is_a_timeout(sdk):
+    port, ph, bus = sdk
+    bus.faults.drop = 1.0
+    assert ph.read4ByteTxRx(port, 1, 132)[1] == dxl.COMM_RX_TIMEOUT
+    bus.faults.drop = 0.0
+    assert ph.read4ByteTxRx(port, 1, 132) == (2048, dxl.COMM_SUCCESS, 0)
+    assert bus.stats["dropped"] == 1
+
+
+def test_corrupted_reply_fails_its_crc():
+    bus = SimBus("dynamixel2", "xl430-w250", "1", faults="corrupt=1.0,seed=4")
+    for _ in range(20):
+        bus.write(dx.read(1, 132, 4))
+        with pytest.raises(ProtocolError):
+            dx.decode_status(bus.read())
+    assert bus.stats["corrupted"] == 20
+
+
+def test_corrupted_reply_never_reads_as_success_through_the_sdk(sdk):
+    port, ph, bus = sdk
+    bus.faults.corrupt = 1.0
+    results = {ph.read4ByteTxRx(port, 2, 132)[1] for _ in range(3)}
+    assert dxl.COMM_SUCCESS not in results and results <= {dxl.COMM_RX_CORRUPT, dxl.COMM_RX_TIMEOUT}
+
+
+def test_late_reply_arrives_after_the_input_was_cleared():
+    wire = Clock()
+    bus = SimBus("dynamixel2", "xl430-w250", "1", wire_clock=wire, faults="late=1.0,late_s=0.05")
+    bus.write(dx.read(1, 132, 4))
+    wire.t = 0.049
+    assert bus.in_waiting() == 0
+    bus.reset_input()                      # what an SDK does before its next request
+    wire.t = 0.05
+    assert dx.decode_status(bus.read()).params == (2048).to_bytes(4, "little")   # the stale answer shows up
+    assert bus.stats["late"] == 1
+
+
+def test_unplugged_servo_is_silent_and_comes_back_power_cycled(sdk):
+    port, ph, bus = sdk
+    assert ph.write1ByteTxRx(port, 3, 64, 1) == (dxl.COMM_SUCCESS, 0)
+    bus.unplug(3)
+    assert ph.ping(port, 3)[1] == dxl.COMM_RX_TIMEOUT
+    gr = dxl.GroupSyncRead(port, ph, 132, 4)
+    for i in (1, 2, 3, 4):
+        gr.addParam(i)
+    assert gr.txRxPacket() != dxl.COMM_SUCCESS            # one silent servo fails the whole group
+    bus.plug(3)
+    assert ph.ping(port, 3) == (1060, dxl.COMM_SUCCESS, 0)
+    assert ph.read1ByteTxRx(port, 3, 64) == (0, dxl.COMM_SUCCESS, 0)   # came back with torque off
+
+
+def test_two_servos_with_one_id_garble_their_replies(sdk):
+    port, ph, bus = sdk
+    bus.add_servo(2)
+    assert ph.read4ByteTxRx(port, 2, 132)[1] != dxl.COMM_SUCCESS
+    assert ph.ping(port, 1) == (1060, dxl.COMM_SUCCESS, 0)   # the others are fine
+    assert bus.stats["garbled"] >= 1
+    assert ph.write1ByteTxRx(port, 2, 65, 1)[0] != dxl.COMM_SUCCESS
+    assert [s.mem[65] for s in bus.servos if s.id == 2] == [1, 1]   # both obeyed the write
+
+
+def test_drop_rate_is_what_was_asked_and_reproducible():
+    fates = []
+    for _ in range(2):
+        bus = SimBus("dynamixel2", "xl430-w250", "1", faults="drop=0.2,seed=11")
+        got = 0
+        for _ in range(500):
+            bus.write(dx.ping(1))
+            got += bool(bus.read())
+        fates.append(got)
+    assert fates[0] == fates[1]
+    assert 350 < fates[0] < 450
+
+
+def test_corrupted_request_is_ignored_and_the_next_one_answered():
+    bus = SimBus("dynamixel2", "xl430-w250", "1")
+    bad = bytearray(dx.write(1, 65, b"\x01"))
+    bad[-3] ^= 0x01
+    bus.write(bytes(bad))
+    assert bus.read() == b"" and bus.servo(1).mem[65] == 0
+    bus.write(dx.ping(1))
+    assert dx.decode_status(bus.read()).id == 1
+    assert bus.stats["noise_bytes"] > 0
+
+
+@pytest.mark.parametrize("spec, message", [("drop=2", "not a probability"), ("foo=1", "bad fault 'foo=1'"),
+                                           ("drop", "use key=value"), ("sag=x", "is not a number")])
+def test_bad_fault_specs_say_what_is_wrong(spec, message):
+    with pytest.raises(BusError, match=message):
+        Faults.parse(spec)
+
+
+def test_bad_urls_say_what_is_wrong():
+    with pytest.raises(BusError, match="unknown protocol 'canbus'"):
+        sim.parse_url("sim://canbus?ids=1")
+    with pytest.raises(BusError, match="unknown option 'speed'"):
+        sim.parse_url("sim://dynamixel2?speed=3")
+    import serial
+    with pytest.raises(serial.SerialException, match="unknown servo model"):
+        serial.serial_for_url("sim://dynamixel2?model=nope&ids=1")
