@@ -59,10 +59,16 @@ def _get(skel: Skeleton, name: str):
     return skel.centers[skel.index(name)] if name in skel else None
 
 
-def _site(skel: Skeleton, name: str):
+def _site(skel: Skeleton, name: str, joint: str | None = None):
+    """A site's rest position by name, else (BVH End Sites) the first site on ``joint``, else None."""
     for s in skel.sites:
         if s.name == name:
             return skel.centers[s.joint] + s.offset
+    if joint is not None and joint in skel:
+        j = skel.index(joint)
+        for s in skel.sites:
+            if s.joint == j:
+                return skel.centers[j] + s.offset
     return None
 
 
@@ -92,8 +98,8 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
     lat = _unit(c["l_hip"] - c["r_hip"])
     lat = _unit(lat - (lat @ up) * up)
     fwd = np.cross(lat, up)
-    floor = min(float(skel.centers[:, 1].min()), *[p[1] for p in (_site(skel, "l_heel"), _site(skel, "l_toe_tip"))
-                                                  if p is not None])
+    floor = min([float(skel.centers[:, 1].min())] + [float(p[1]) for p in (_site(skel, "l_heel"),
+                                                                           _site(skel, "l_toe_tip")) if p is not None])
     idx = skel.index
     caps: list[Capsule] = []
     def add(p0, p1, r0, r1, owner):
@@ -111,7 +117,7 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
         add(knee, belly, 0.050, 0.056, idx(f"{side}_knee"))
         add(belly, ankle, 0.056, 0.032, idx(f"{side}_knee"))
         mtp = _get(skel, f"{side}_metatarsophalangeal")
-        toe = _site(skel, f"{side}_toe_tip")
+        toe = _site(skel, f"{side}_toe_tip", f"{side}_metatarsophalangeal")
         heel = _site(skel, f"{side}_heel")
         foot_dir = _unit(((mtp if mtp is not None else ankle + fwd * 0.11 * s) - ankle) * np.array([1, 0, 1]))
         if np.linalg.norm(foot_dir) < 0.5:
@@ -132,7 +138,7 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
         add(sho - arm * 0.01 * s, sho + arm * 0.07 * s, 0.052, 0.047, idx(f"{side}_shoulder"))
         add(sho, elb, 0.046, 0.036, idx(f"{side}_shoulder"))
         add(elb, wri, 0.036, 0.025, idx(f"{side}_elbow"))
-        tip = _site(skel, f"{side}_hand_tip")
+        tip = _site(skel, f"{side}_hand_tip", f"{side}_radiocarpal")
         fore = _unit(wri - elb)
         tip = wri + fore * 0.17 * s if tip is None else tip
         width = _unit(fwd - (fwd @ fore) * fore)
@@ -153,7 +159,7 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
         chain(col, [0.098, 0.088, 0.095, 0.078], -1)
     skull = c["skullbase"]
     add(sh_mid - up * 0.04 * s, skull + up * 0.02 * s, 0.058, 0.050, -1)
-    top = _site(skel, "skull_vertex")
+    top = _site(skel, "skull_vertex", "skullbase")
     top = skull + up * 0.13 * s if top is None else top
     head = idx("skullbase")
     cranium = top - up * 0.088 * s + fwd * 0.01 * s

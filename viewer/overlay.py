@@ -36,17 +36,18 @@ def tracked_joints(skeleton) -> dict[str, int]:
 
 
 def trajectory_layers(paths: dict[str, np.ndarray], width: float = 2.0) -> list[Lines]:
-    """Polylines through each path (N, 3), in world space, hidden where the body is in front."""
+    """Polylines through each path (N, 3), in world space, drawn through the body like the seed's figures."""
     layers = []
     for label, p in paths.items():
         p = np.asarray(p, float)
         if len(p) < 2:
             continue
-        layers.append(Lines(np.stack([p[:-1], p[1:]], axis=1), np.array(TRAJECTORY.get(label, BONE)), width))
+        layers.append(Lines(np.stack([p[:-1], p[1:]], axis=1), np.array(TRAJECTORY.get(label, BONE)), width,
+                            on_top=True))
     return layers
 
 
-def muscle_layers(control_points, width: float = 2.5) -> list[Lines]:
+def muscle_layers(control_points, width: float = 1.5) -> list[Lines]:
     """Action lines (L, P, 3) as polylines through their control points, drawn through the body."""
     cp = np.asarray(control_points, float)
     if cp.size == 0:

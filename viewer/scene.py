@@ -96,3 +96,60 @@ class ClipScene(Scene):
     def frame(self, i: int, aspect: float):
         """(FrameState, OrbitCamera) of the i-th selected frame."""
         return self.state(self.all_matrices[i], trail=None), self.camera(self.pelvis[i], aspect)
+
+
+class LiveScene(Scene):
+    """A scene fed one frame at a time (the realtime loop); trajectories keep the last ``trail`` frames."""
+
+    def __init__(self, skin, skeleton, layers=LAYERS, trail: int = 90):
+        super().__init__(skin, skeleton, layers)
+        self.trail = trail
+        self.last = None
+
+    def frame(self, live, aspect: float):
+        """(FrameState, OrbitCamera) for a rig pose ``live`` (a viewer.live.LiveFrame); None repeats the last."""
+        if live is None:
+            if self.last is None:
+                raise ViewerError("no live frame has arrived yet")
+            live = self.last
+        self.last = live
+        m = self.matrices(live.rotations[None], live.root_position[None])[0]
+        joints = self.joint_positions(m[None])[0]
+        for label, j in self.tracked.items():
+            self.paths[label] = np.vstack([self.paths[label], joints[j]])[-self.trail:]
+        pelvis = joints[self.tracked.get("pelvis", 0)]
+        return self.state(m), self.camera(pelvis, aspect)
+
+
+def display_clip(clip):
+    """The clip as the preview shows it: H-Anim joint names (via rig.namemaps, so a CMU or Mixamo BVH gets the
+    default body), metres (a body far outside 0.3-3 m tall is rescaled to 1.75 m) and feet on the floor y = 0.
+    Returns (clip, notes): notes are one-line remarks for the user about what was changed."""
+    from rig import Clip, Skeleton
+    from rig import namemaps
+
+    notes = []
+    skel = clip.skeleton
+    kind, mapping = namemaps.detect(skel.names)
+    names = [mapping.get(n, n) for n in skel.names]
+    if len(set(names)) != len(names):  # a map folding two joints onto one name: keep the file's names
+        names = list(skel.names)
+    elif names != list(skel.names):
+        notes.append(f"joint names mapped onto H-Anim with the {kind} map ({len(mapping)} joints)")
+    k = 1.0
+    if not 0.3 < skel.height < 3.0:
+        k = 1.75 / skel.height
+        notes.append(f"body is {skel.height:.3g} units tall; shown scaled by {k:.4g} to 1.75 m")
+    new = Skeleton(names, skel.parents.copy(), skel.centers * k, skel.lower.copy(), skel.upper.copy(),
+                   list(skel.segments), [type(s)(s.name, s.joint, s.offset * k) for s in skel.sites], skel.name)
+    out = Clip(new, clip.rotations, clip.root_position * k, clip.rate,
+               None if clip.offsets is None else clip.offsets * k, dict(clip.meta))
+    pts = np.concatenate([out.positions(), out.site_positions()], axis=1)
+    low = float(np.min(pts[..., 1]))
+    if abs(low) > 0.05 * 1.75:
+        shift = np.array([0.0, -low, 0.0])
+        out = Clip(new, out.rotations, out.root_position + shift, out.rate, out.offsets, out.meta)
+        if out.offsets is not None:
+            out.offsets[:, 0] += shift
+        notes.append(f"lifted by {-low:.3f} m to stand on the floor")
+    return out, notes

@@ -1,0 +1,191 @@
+"""`marionette render` and `marionette preview`: the skinned body of a clip, offscreen to files or in a window."""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import typer
+
+from viewer import ViewerError
+
+SKIN_HELP = "default (blobby man around the clip's skeleton), makehuman (needs the anny wheel) or a .glb/.gltf file"
+LAYERS_HELP = "comma-separated layers: skin, skeleton, trajectories, muscles"
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    try:
+        w, h = (int(x) for x in text.lower().split("x"))
+    except ValueError:
+        raise ViewerError(f"--size must look like 640x480, got {text!r}") from None
+    if not (16 <= w <= 8192 and 16 <= h <= 8192):
+        raise ViewerError(f"--size {text}: each side must be 16..8192 pixels")
+    return w, h
+
+
+def parse_frames(text: str | None, count: int) -> range:
+    """``A:B`` (B excluded, either may be empty, negatives count from the end) or a single frame ``A``."""
+    if text is None:
+        return range(count)
+    try:
+        if ":" in text:
+            a, b = text.split(":", 1)
+            sl = slice(int(a) if a.strip() else None, int(b) if b.strip() else None)
+        else:
+            k = int(text)
+            sl = slice(k, k + 1 if k != -1 else None)
+    except ValueError:
+        raise ViewerError(f"--frames must look like A:B, got {text!r}") from None
+    r = range(count)[sl]
+    if len(r) == 0:
+        raise ViewerError(f"--frames {text} selects no frame (the clip has {count})")
+    return r
+
+
+def parse_layers(text: str) -> tuple[str, ...]:
+    from viewer.scene import LAYERS
+    layers = tuple(x.strip() for x in text.split(",") if x.strip())
+    bad = [x for x in layers if x not in LAYERS]
+    if bad:
+        raise ViewerError(f"unknown layer {bad[0]!r}; choose from {', '.join(LAYERS)}")
+    return layers
+
+
+def load_skin(spec: str, skeleton, muscles: bool = True):
+    """The skin named on the command line, bound and (for the default body) with its muscle layer."""
+    from rig.muscle import attach_muscles
+    if spec == "default":
+        from rig.skin_default import default_skin
+        skin = default_skin(skeleton)
+    elif spec == "makehuman":
+        from rig.makehuman import load_makehuman
+        skin = load_makehuman()
+    else:
+        from rig.gltf import read_gltf
+        if Path(spec).suffix.lower() not in (".glb", ".gltf"):
+            raise ViewerError(f"--skin {spec!r}: {SKIN_HELP}")
+        skin = read_gltf(spec)
+    if muscles:
+        attach_muscles(skin)
+    return skin
+
+
+def load_clip(path: str):
+    from rig.formats import read_clip
+    from viewer.scene import display_clip
+    clip, notes = display_clip(read_clip(path))
+    for n in notes:
+        typer.echo(f"note: {n}", err=True)
+    return clip
+
+
+def render_command(
+    clip_path: str = typer.Argument(..., metavar="CLIP", help="motion file (.bvh) or a skeleton file (.x3d, .xml)"),
+    out: str = typer.Option(..., "--out", "-o", help="walk.gif, walk.mp4 or frame.png (several frames: frame_NNNN.png)"),
+    size: str = typer.Option("640x480", help="image size WxH in pixels"),
+    skin: str = typer.Option("default", help=SKIN_HELP),
+    frames: str = typer.Option(None, help="frames A:B of the clip (B excluded), or one frame A"),
+    method: str = typer.Option("lbs", help="skinning: lbs (linear blend) or dqs (dual quaternion)"),
+    layers: str = typer.Option("skin,skeleton,trajectories,muscles", help=LAYERS_HELP),
+    fps: float = typer.Option(None, help="frame rate of GIF/MP4 output; default the clip's"),
+):
+    """Render a clip's skinned body offscreen (EGL; no display needed) to PNG, GIF or MP4."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from viewer.context import renderer_string
+    from viewer.export import FrameWriter, output_kind
+    from viewer.renderer import Renderer
+    from viewer.scene import ClipScene
+
+    output_kind(out)
+    wh = parse_size(size)
+    chosen = parse_layers(layers)
+    if method not in ("lbs", "dqs"):
+        raise ViewerError(f"--method must be lbs or dqs, got {method!r}")
+    clip = load_clip(clip_path)
+    sel = parse_frames(frames, clip.frames)
+    body = load_skin(skin, clip.skeleton, muscles="muscles" in chosen)
+    scene = ClipScene(body, clip, chosen, sel)
+    r = Renderer(body, wh, method=method)
+    try:
+        with FrameWriter(out, fps or clip.rate, len(sel), numbers=sel) as w, Progress(
+                TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+                TimeRemainingColumn(), transient=True, disable=not sys.stderr.isatty()) as bar:
+            task = bar.add_task("render", total=len(sel))
+            for i in range(len(sel)):
+                state, cam = scene.frame(i, wh[0] / wh[1])
+                w.write(r.render(state, cam))
+                bar.advance(task)
+        where = w.written[0] if len(w.written) == 1 else f"{w.written[0]} .. {w.written[-1].name}"
+        typer.echo(f"wrote {where}: {len(sel)} frame(s) {wh[0]}x{wh[1]}, {len(body.vertices)}-vertex skin, "
+                   f"{method}, {renderer_string(r.ctx)}")
+    finally:
+        r.release()
+
+
+def preview_command(
+    clip_path: str = typer.Argument(None, metavar="[CLIP]", help="motion file to play"),
+    live: bool = typer.Option(False, "--live", help="show live frames (a generated motion until the realtime "
+                                                    "loop feeds viewer.live.FrameBox)"),
+    skin: str = typer.Option("default", help=SKIN_HELP),
+    size: str = typer.Option("960x720", help="window size WxH"),
+    method: str = typer.Option("lbs", help="skinning: lbs or dqs"),
+    out: str = typer.Option("preview.mp4", help="file written instead when there is no display"),
+    seconds: float = typer.Option(4.0, help="length of the live recording written without a display"),
+):
+    """Open an interactive window (drag: orbit, wheel: zoom, space: play/pause, arrows: step). Without a
+    display it says so and writes a file instead."""
+    from viewer.window import has_display, run_window
+
+    if (clip_path is None) == (not live):
+        raise ViewerError("give a CLIP or --live (not both)")
+    wh = parse_size(size)
+    if live:
+        from rig import humanoid
+        from viewer.live import demo_motion
+        skeleton = humanoid(1)
+        source = demo_motion(skeleton)
+        clip = None
+    else:
+        clip = load_clip(clip_path)
+        skeleton = clip.skeleton
+        source = None
+    body = load_skin(skin, skeleton)
+    if not has_display():
+        typer.echo(f"no display (DISPLAY/WAYLAND_DISPLAY unset): writing {out} instead", err=True)
+        _write_instead(body, skeleton, clip, source, out, wh, method, seconds)
+        return
+    run_window(body, skeleton, clip=clip, source=source, size=wh, method=method)
+
+
+def _write_instead(body, skeleton, clip, source, out, wh, method, seconds):
+    import itertools
+
+    from viewer.export import FrameWriter, output_kind
+    from viewer.renderer import Renderer
+    from viewer.scene import ClipScene, LiveScene
+
+    output_kind(out)
+    r = Renderer(body, wh, method=method)
+    try:
+        if clip is None:
+            scene = LiveScene(body, skeleton)
+            rate = 30.0
+            frames = list(itertools.islice(source, int(seconds * rate)))
+            with FrameWriter(out, rate, len(frames)) as w:
+                for f in frames:
+                    w.write(r.render(*scene.frame(f, wh[0] / wh[1])))
+        else:
+            scene = ClipScene(body, clip)
+            with FrameWriter(out, clip.rate, clip.frames) as w:
+                for i in range(clip.frames):
+                    state, cam = scene.frame(i, wh[0] / wh[1])
+                    w.write(r.render(state, cam))
+    finally:
+        r.release()
+    typer.echo(f"wrote {out}")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("render")(render_command)
+    app.command("preview")(preview_command)
+

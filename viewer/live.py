@@ -1,0 +1,99 @@
+"""Live frames: the interface the realtime loop hands the preview its poses through, and a generated motion
+that demonstrates it.
+
+A frame source is any iterable of :class:`LiveFrame` (or of ``(rotations, root_position)`` pairs), or a callable
+returning the latest frame (or None while nothing new has arrived). The preview never reaches into the loop that
+produces the frames: the loop pushes, the preview pulls the newest one per displayed frame.
+"""
+from __future__ import annotations
+
+import collections
+import threading
+from dataclasses import dataclass
+from typing import Callable, Iterable, Iterator
+
+import numpy as np
+
+from rig.rotation import quat_from_euler
+
+from .errors import ViewerError
+
+
+@dataclass
+class LiveFrame:
+    """One pose of the driving skeleton: rotations (J, 4) local quaternions (w, x, y, z), root_position (3,) m,
+    time (s) when it was produced."""
+
+    rotations: np.ndarray
+    root_position: np.ndarray
+    time: float = 0.0
+
+
+def _as_frame(item, k: int, rate: float) -> LiveFrame:
+    if isinstance(item, LiveFrame):
+        return item
+    try:
+        rot, root = item
+    except (TypeError, ValueError):
+        raise ViewerError("a live frame must be a LiveFrame or a (rotations, root_position) pair") from None
+    return LiveFrame(np.asarray(rot, float), np.asarray(root, float), k / rate)
+
+
+def frames(source, rate: float = 30.0) -> Iterator[LiveFrame | None]:
+    """Normalise a frame source into an iterator of LiveFrame (None: no new frame yet, keep the last)."""
+    if callable(source):
+        k = 0
+        while True:
+            item = source()
+            yield None if item is None else _as_frame(item, k, rate)
+            k += 1
+    elif isinstance(source, Iterable):
+        for k, item in enumerate(source):
+            yield _as_frame(item, k, rate)
+    else:
+        raise ViewerError(f"not a frame source: {type(source).__name__} (give an iterable or a callable)")
+
+
+class FrameBox:
+    """A thread-safe mailbox a producer (the realtime loop) pushes frames into and the window pulls from.
+    Call it to get the newest frame since the last call (None if there is none): it is a frame source."""
+
+    def __init__(self, keep: int = 1):
+        self._q = collections.deque(maxlen=keep)
+        self._lock = threading.Lock()
+
+    def push(self, rotations, root_position, time: float = 0.0) -> None:
+        with self._lock:
+            self._q.append(LiveFrame(np.asarray(rotations, float), np.asarray(root_position, float), time))
+
+    def __call__(self) -> LiveFrame | None:
+        with self._lock:
+            return self._q.pop() if self._q else None
+
+
+def demo_motion(skeleton, rate: float = 30.0, seconds: float | None = None) -> Iterator[LiveFrame]:
+    """A generated motion for any H-Anim skeleton: walking in place with swinging arms and an elbow that curls
+    (so the biceps bulges). Joints the skeleton lacks are skipped. Endless unless ``seconds`` is given."""
+    names = set(skeleton.names)
+    k = 0
+    while seconds is None or k < seconds * rate:
+        t = k / rate
+        ph = 2 * np.pi * t / 1.2
+        e = np.zeros((len(skeleton), 3))
+
+        def put(name, axis, value):
+            if name in names:
+                e[skeleton.index(name), axis] = value
+
+        put("l_hip", 0, -0.45 * np.sin(ph))
+        put("r_hip", 0, 0.45 * np.sin(ph))
+        put("l_knee", 0, 0.7 * max(0.0, np.sin(ph + 1.2)))
+        put("r_knee", 0, 0.7 * max(0.0, -np.sin(ph + 1.2)))
+        put("l_shoulder", 0, 0.4 * np.sin(ph))
+        put("r_shoulder", 0, -0.4 * np.sin(ph))
+        put("l_elbow", 0, -0.3 - 0.9 * (0.5 + 0.5 * np.sin(ph)))
+        put("r_elbow", 0, -0.3 - 0.9 * (0.5 - 0.5 * np.sin(ph)))
+        put("vl5", 1, 0.15 * np.sin(ph))
+        root = skeleton.centers[0] + np.array([0.0, 0.015 * np.cos(2 * ph), 0.0])
+        yield LiveFrame(quat_from_euler(e, "XYZ"), root, t)
+        k += 1
