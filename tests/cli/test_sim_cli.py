@@ -1,0 +1,86 @@
+"""`marionette sim serial` as the acceptance checks use it: a subprocess, a pty path on its first line, SIGINT/SIGTERM."""
+import json
+import os
+import select
+import signal
+import subprocess
+import sys
+
+import dynamixel_sdk as dxl
+import pytest
+import scservo_sdk as scs
+
+
+def start(*args):
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    p = subprocess.Popen([sys.executable, "-m", "marionette", "sim", "serial", *args], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True, env=env)
+    ready, _, _ = select.select([p.stdout], [], [], 30)
+    assert ready, "no JSON line within 30 s"
+    return p, json.loads(p.stdout.readline())
+
+
+def finish(p, sig=signal.SIGINT):
+    p.send_signal(sig)
+    out, err = p.communicate(timeout=30)
+    return p.returncode, out, err
+
+
+def test_dynamixel2_serial_serves_the_sdk_until_sigint():
+    p, info = start("--protocol", "dynamixel2", "--model", "xl430-w250", "--ids", "1-20")
+    try:
+        assert info["protocol"] == "dynamixel2" and info["model"] == "xl430-w250"
+        assert info["ids"] == list(range(1, 21)) and info["port"].startswith("/dev/pts/")
+        port = dxl.PortHandler(info["port"])
+        assert port.openPort()
+        ph = dxl.PacketHandler(2.0)
+        gr = dxl.GroupSyncRead(port, ph, 132, 4)
+        for i in range(1, 21):
+            gr.addParam(i)
+        assert gr.txRxPacket() == dxl.COMM_SUCCESS
+        assert ph.write1ByteTxRx(port, 5, 64, 1) == (dxl.COMM_SUCCESS, 0)
+        assert ph.write1ByteTxRx(port, 5, 7, 9) == (dxl.COMM_SUCCESS, 7)   # EEPROM refused with torque on
+        port.closePort()
+    finally:
+        code, out, err = finish(p)
+    assert code == 0, err
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["packets"] == 3 and summary["replies"] == 22
+    assert summary["faults"] == {"dropped": 0, "corrupted": 0, "late": 0, "garbled": 0}
+
+
+def test_feetech_serial_with_faults_and_sigterm():
+    p, info = start("--protocol", "feetech-sts", "--model", "sts3215", "--ids", "1-6", "--fault", "drop=1.0")
+    try:
+        assert info["ids"] == [1, 2, 3, 4, 5, 6]
+        port = scs.PortHandler(info["port"])
+        assert port.openPort()
+        ph = scs.PacketHandler(0)
+        assert ph.ping(port, 3)[1] == scs.COMM_RX_TIMEOUT
+        port.closePort()
+    finally:
+        code, out, err = finish(p, signal.SIGTERM)
+    assert code == 0, err
+    assert json.loads(out.strip().splitlines()[-1])["faults"]["dropped"] == 1
+
+
+def test_wire_timing_and_other_protocols_start():
+    for args in (["--protocol", "dynamixel1", "--model", "ax-12a", "--ids", "1,3", "--wire-timing"],
+                 ["--protocol", "feetech-scs", "--model", "scs0009", "--ids", "2", "--baud", "500000"]):
+        p, info = start(*args)
+        code, _, err = finish(p)
+        assert code == 0, err
+    assert info["ids"] == [2] and info["model"] == "scs0009"
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--protocol", "canopen"], "unknown protocol 'canopen'"),
+    (["--protocol", "dynamixel2", "--model", "sts3215"], "speaks feetech-sts, not dynamixel2"),
+    (["--protocol", "dynamixel2", "--model", "xl999"], "unknown servo model 'xl999'"),
+    (["--protocol", "dynamixel2", "--ids", "1-300"], "IDs must be 0..252"),
+    (["--protocol", "dynamixel2", "--fault", "drop=5"], "not a probability"),
+])
+def test_bad_input_is_one_line_and_exit_2(cli, args, message):
+    r = cli("sim", "serial", *args)
+    assert r.code == 2 and r.out == ""
+    assert message in r.err and len(r.err.strip().splitlines()) == 1
