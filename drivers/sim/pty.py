@@ -12,11 +12,25 @@ from __future__ import annotations
 import errno
 import os
 import select
+import sys
 import threading
 import time
 import tty
 
 from ..errors import BusError
+
+_SERVING = [0, None]     # endpoints served from threads in this process, the switch interval before the first
+_SERVING_LOCK = threading.Lock()
+
+
+def _faster_switching(delta: int) -> None:
+    with _SERVING_LOCK:
+        if delta > 0 and _SERVING[0] == 0:
+            _SERVING[1] = sys.getswitchinterval()
+            sys.setswitchinterval(min(_SERVING[1], 2e-4))
+        _SERVING[0] = max(0, _SERVING[0] + delta)
+        if delta < 0 and _SERVING[0] == 0 and _SERVING[1] is not None:
+            sys.setswitchinterval(_SERVING[1])
 
 
 class PtyEndpoint:
@@ -32,8 +46,15 @@ class PtyEndpoint:
         self._wake_r, self._wake_w = os.pipe()
 
     def start(self) -> "PtyEndpoint":
-        """Serve from a daemon thread; returns self."""
+        """Serve from a daemon thread; returns self.
+
+        The vendor SDKs busy-poll the port while they wait, so a client in this same process holds the GIL nearly
+        all the time; CPython only forces a hand-over every switch interval (5 ms by default), and a reply needs
+        several hand-overs, enough to miss the SDK's ~34 ms timeout on a loaded machine. While a served endpoint
+        is running, the interval is cut to 0.2 ms (and restored when the last one stops).
+        """
         if self._thread is None:
+            _faster_switching(+1)
             self._thread = threading.Thread(target=self.serve_forever, name=f"sim-pty {self.path}", daemon=True)
             self._thread.start()
         return self
@@ -76,8 +97,10 @@ class PtyEndpoint:
             os.write(self._wake_w, b"x")
         except OSError:
             pass
-        if self._thread is not None and self._thread is not threading.current_thread():
-            self._thread.join(timeout=2.0)
+        if self._thread is not None:
+            if self._thread is not threading.current_thread():
+                self._thread.join(timeout=2.0)
+            _faster_switching(-1)
         self._thread = None
 
     def close(self) -> None:

@@ -280,7 +280,10 @@ class SimServo:
 
     def _hold_here(self) -> None:
         """Torque just came on: hold where the shaft is (Goal Position := Present Position), as X-series servos do."""
+        te = self.a["Torque_Enable"]
+        self.mem[te] = 0               # catch up to now as the torque-off servo it was until this write
         self.step(force=True)
+        self.mem[te] = 1
         self.hand = None
         self.set("Goal_Position", max(0, round(self.present_ticks())))
         self.target = self.shaft

@@ -141,6 +141,7 @@ def test_scservo_sdk_sts_over_url_and_pty(clock):
             gw = scs.GroupSyncWrite(port, ph, 42, 2)
             gw.addParam(1, [0xB8, 0x0B])                             # 3000, little-endian
             assert gw.txPacket() == scs.COMM_SUCCESS
+            assert ph.ping(port, 1)[1] == scs.COMM_SUCCESS   # a round trip: the write is in before time moves
             clock.t += 2.0
             assert ph.read2ByteTxRx(port, 1, 56) == (3000, scs.COMM_SUCCESS, 0)
             port.closePort()
@@ -180,6 +181,7 @@ def test_dynamixel_sdk_protocol1_ax12(clock):
         for i in range(1, 5):
             gw.addParam(i, [0x20, 0x03])                             # 800
         assert gw.txPacket() == dxl.COMM_SUCCESS
+        assert ph.ping(port, 1)[1] == dxl.COMM_SUCCESS       # a round trip: the write is in before time moves
         clock.t += 2.0
         assert ph.read2ByteTxRx(port, 3, 36) == (800, dxl.COMM_SUCCESS, 0)
         assert ph.read2ByteTxRx(port, 2, 36) == (512, dxl.COMM_SUCCESS, 0)   # torque off: goal ignored
