@@ -234,7 +234,9 @@ class Limb:
         err = np.linalg.norm(end - g, axis=1)
         if goal is not None and orientations is not None:
             rel = np.swapaxes(goal, -1, -2) @ (r1 @ rh @ r2)
-            ori = np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1.0) * 0.5, -1.0, 1.0))
+            # atan2 of (2 sin, 2 cos) keeps precision near 0 where arccos of the trace loses half the digits
+            skew = np.stack([rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0], rel[:, 1, 0] - rel[:, 0, 1]], 1)
+            ori = np.arctan2(np.linalg.norm(skew, axis=1), np.trace(rel, axis1=1, axis2=2) - 1.0)
         else:
             ori = np.zeros(n)
         reached = (dist >= ch.reach_min - 1e-12) & (dist <= ch.reach_max + 1e-12)

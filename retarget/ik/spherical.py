@@ -125,40 +125,88 @@ class SphericalLimits:
             out = r if out is None else out @ r
         return out
 
-    def root_equations(self, m0, mc, ms):
-        """Equations ``A cos psi + B sin psi + C = 0`` whose roots are where an angle meets a limit or gimbal lock.
-
-        m0, mc, ms (N, 3, 3): the joint rotation M(psi) = m0 + cos(psi) mc + sin(psi) ms.
-        Returns A, B, C each (N, E). Both families are covered: a limit L on a first or last angle and L + pi
-        are the same line through the origin, and the twin's middle angle has the same sine.
-        """
+    # --- limits as signs of affine functions of the swivel angle ------------------------------------------
+    # Each limit is the sign of one function f = a cos psi + b sin psi + c of the joint's matrix entries:
+    #   middle angle  f = s m_ik - sin(L)                        (sine of the middle angle against sin L)
+    #   outer angle   f_lo = Y cos lo - X sin lo, f_hi = X sin hi - Y cos hi with (X, Y) = |cos b| (cos a, sin a)
+    # so f_lo ~ sin(a - lo) and f_hi ~ sin(hi - a). The signs of these functions decide, for both families at
+    # once, whether the joint is within limits (:attr:`sign_table`), and they change only at their roots.
+    def _functions(self):
+        """[(row, col, weight) terms, constant] per limit function, in the bit order of :attr:`sign_table`."""
         s = self.s
         i, j, k = self.ijk
-        eqs = []
-
-        def ent(r, c):
-            return m0[:, r, c], mc[:, r, c], ms[:, r, c]
-
+        out = []
         if not self.unlimited:
-            # middle angle: s m_ik = sin(L), and gimbal lock s m_ik = +-1 where the outer angles may jump
-            m_ik = ent(i, k)
-            targets = [1.0, -1.0]
             if not self.free[1]:
-                targets += [np.sin(self.lower[1]), np.sin(self.upper[1])]
-            for t in targets:
-                eqs.append((s * m_ik[1], s * m_ik[2], s * m_ik[0] - t))
-            for pos, (yr, yc, xr, xc) in ((0, (j, k, k, k)), (2, (i, j, i, i))):
+                for lim in (self.lower[1], self.upper[1]):
+                    out.append(([(i, k, s)], -np.sin(lim)))
+            for pos, (y, x) in ((0, ((j, k), (k, k))), (2, ((i, j), (i, i)))):
                 if self.free[pos]:
                     continue
-                y, x = ent(yr, yc), ent(xr, xc)
-                for lim in (self.lower[pos], self.upper[pos]):
-                    sl, cl = np.sin(lim), np.cos(lim)
-                    # atan2(-s y, x) = L  <=>  sin L x + s cos L y = 0 (on the line; the twin takes L + pi)
-                    eqs.append(tuple(sl * x[t] + s * cl * y[t] for t in (1, 2, 0)))
-        if not eqs:
+                lo, hi = self.lower[pos], self.upper[pos]
+                # Y = -s m_y, X = m_x
+                out.append(([(y[0], y[1], -s * np.cos(lo)), (x[0], x[1], -np.sin(lo))], 0.0))
+                out.append(([(x[0], x[1], np.sin(hi)), (y[0], y[1], s * np.cos(hi))], 0.0))
+        return out
+
+    @property
+    def n_functions(self) -> int:
+        return len(self._functions())
+
+    def functions(self, m0, mc, ms):
+        """Limit functions of M(psi) = m0 + cos(psi) mc + sin(psi) ms, each (N, 3, 3) -> coefficients A, B, C
+        (N, E) of ``A cos psi + B sin psi + C``; their signs index :attr:`sign_table`."""
+        cols = [[], [], []]
+        for terms, const in self._functions():
+            for t, m in enumerate((mc, ms, m0)):
+                val = sum(w * m[:, r, c] for r, c, w in terms)
+                cols[t].append(val + const if t == 2 else val)
+        if not cols[0]:
             z = np.zeros((m0.shape[0], 0))
             return z, z, z
-        return tuple(np.stack([q[t] for q in eqs], axis=-1) for t in range(3))
+        return tuple(np.stack(c, axis=-1) for c in cols)
+
+    @property
+    def sign_table(self) -> np.ndarray:
+        """(2**E,) bool: within limits (either family) for each sign pattern, bit e = (function e > 0)."""
+        if getattr(self, "_table", None) is not None:
+            return self._table
+        parts = []  # per limited angle: (number of bits, {bits: (ok family 1, ok family 2)})
+        if not self.unlimited:
+            if not self.free[1]:
+                sb = np.linspace(-1.0, 1.0, 20001)
+                b1 = np.arcsin(sb)
+                bits = (sb > np.sin(self.lower[1])).astype(int) | ((sb > np.sin(self.upper[1])).astype(int) << 1)
+                parts.append((2, self._cells(bits, 1, b1, np.pi - b1)))
+            for pos in (0, 2):
+                if self.free[pos]:
+                    continue
+                a = np.linspace(-np.pi, np.pi, 36000, endpoint=False) + 1e-7
+                bits = (np.sin(a - self.lower[pos]) > 0).astype(int) | \
+                       ((np.sin(self.upper[pos] - a) > 0).astype(int) << 1)
+                parts.append((2, self._cells(bits, pos, a, a + np.pi)))
+        e = sum(p[0] for p in parts)
+        table = np.zeros(2 ** e, bool)
+        for key in range(2 ** e):
+            ok1 = ok2 = True
+            shift = 0
+            for nb, cells in parts:
+                c1, c2 = cells.get((key >> shift) & ((1 << nb) - 1), (False, False))
+                ok1, ok2 = ok1 and c1, ok2 and c2
+                shift += nb
+            table[key] = ok1 or ok2
+        self._table = table
+        return table
+
+    def _cells(self, bits, pos, ang1, ang2):
+        inside = lambda x: (x - self.lower[pos]) % TWO_PI <= self.span[pos]  # noqa: E731
+        ok1, ok2 = inside(ang1), inside(ang2)
+        cells = {}
+        for key in np.unique(bits):
+            sel = bits == key
+            # a cell is where every sample agrees, away from its boundary samples
+            cells[int(key)] = (bool(np.mean(ok1[sel]) > 0.5), bool(np.mean(ok2[sel]) > 0.5))
+        return cells
 
 
 def _axis_matrix(axis: int, angle):

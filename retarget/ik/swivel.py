@@ -18,15 +18,16 @@ _EPS = 1e-14
 
 
 def _roots(a, b, c):
-    """Roots of a cos psi + b sin psi + c = 0, each (N, E) -> (N, 2E) in [-pi, pi), NaN where there is none."""
+    """Roots of a cos psi + b sin psi + c = 0, each (N, E) -> (N, 2E) in [-pi, pi], NaN where there is none."""
     r = np.hypot(a, b)
-    ok = r > _EPS
-    ratio = -c / np.where(ok, r, 1.0)
-    ok &= np.abs(ratio) <= 1.0
-    w = np.arccos(np.clip(ratio, -1.0, 1.0))
+    ratio = -c / np.maximum(r, _EPS)
+    w = np.arccos(np.where((r > _EPS) & (np.abs(ratio) <= 1.0), ratio, np.nan))  # NaN: no root
     d = np.arctan2(b, a)
-    out = wrap(np.concatenate([d + w, d - w], axis=1))
-    return np.where(np.concatenate([ok, ok], axis=1), out, np.nan)
+    out = np.concatenate([d + w, d - w], axis=1)
+    # d in [-pi, pi] and w in [0, pi]: one turn at most brings a root back into range
+    out -= TWO_PI * (out > np.pi)
+    out += TWO_PI * (out < -np.pi)
+    return out
 
 
 def violation(joints, psi):
@@ -41,6 +42,12 @@ def violation(joints, psi):
     return total
 
 
+def _sign_keys(fa, fb, fc, psi):
+    """Sign pattern (N, K) int of the limit functions (N, E) at angles psi (N, K): bit e = (function e > 0)."""
+    v = fa[:, None, :] * np.cos(psi)[..., None] + fb[:, None, :] * np.sin(psi)[..., None] + fc[:, None, :]
+    return ((v > 0) << np.arange(fa.shape[1])).sum(-1)
+
+
 def choose_swivel(joints, n: int, preferred=None):
     """Pick swivel angles for N limbs.
 
@@ -49,61 +56,67 @@ def choose_swivel(joints, n: int, preferred=None):
     Returns psi (N,) and feasible (N,) bool (False: no angle satisfies every limit; psi is the least-violating one).
     """
     pref = None if preferred is None else wrap(np.broadcast_to(np.asarray(preferred, float), (n,)))
-    eqs = [lim.root_equations(m0, mc, ms) for lim, m0, mc, ms in joints if not lim.unlimited]
-    if not eqs or n == 0:
+    joints = [jt for jt in joints if not jt[0].unlimited]
+    if not joints or n == 0:
         return (np.zeros(n) if pref is None else pref.copy()), np.ones(n, bool)
-    a, b, c = (np.concatenate([e[t] for e in eqs], axis=1) for t in range(3))
-    roots = np.sort(_roots(a, b, c), axis=1)                     # NaN sort last
-    k = roots.shape[1]
+    funcs = [lim.functions(m0, mc, ms) for lim, m0, mc, ms in joints]
+    fa, fb, fc = (np.concatenate([f[t] for f in funcs], axis=1) for t in range(3))
+    e = fa.shape[1]
+    # one table over all joints' sign bits: within limits = every joint within its limits
+    table = np.ones(1, bool)
+    for lim, *_ in joints:
+        table = (lim.sign_table[:, None] & table[None, :]).ravel()
+    if e == 0:
+        return (np.zeros(n) if pref is None else pref.copy()), np.ones(n, bool)
+    raw = _roots(fa, fb, fc)
+    k = raw.shape[1]
+    order = np.argsort(raw, axis=1)                                # NaN sort last
+    roots = np.take_along_axis(raw, order, 1)
+    flip = np.where(np.isnan(roots), 0, 1 << (order % e))          # which sign each root flips
     count = np.sum(~np.isnan(roots), axis=1)
     first = np.where(count > 0, roots[:, 0], -np.pi)
     starts = np.where(np.isnan(roots), (first + TWO_PI)[:, None], roots)
     starts[:, 0] = first
     ends = np.concatenate([starts[:, 1:], (first + TWO_PI)[:, None]], axis=1)
     lengths = ends - starts
-    feas = (violation(joints, 0.5 * (starts + ends)) <= 0.0) & (lengths > 0)
+    # signs on the longest arc (well away from any root), then flipped root by root around the circle
+    ref = np.argmax(lengths, axis=1)
+    rows = np.arange(n)
+    ref_psi = 0.5 * (starts[rows, ref] + ends[rows, ref])
+    key_ref = _sign_keys(fa, fb, fc, ref_psi[:, None])[:, 0]
+    prefix = np.bitwise_xor.accumulate(np.concatenate([np.zeros((n, 1), flip.dtype), flip[:, 1:]], axis=1), axis=1)
+    keys = prefix ^ (key_ref ^ prefix[rows, ref])[:, None]
+    feas = table[keys] & (lengths > 0)
     breaker = ~feas & (lengths > 0)
     whole = ~breaker.any(axis=1)                                  # every angle is feasible
-
-    # roll each row to begin just after its first infeasible arc, so runs never wrap around the row's end
-    b0 = np.argmax(breaker, axis=1)
-    idx = np.arange(k)[None, :] + b0[:, None] + 1
-    lap = idx >= k
-    idx %= k
-    rs = np.take_along_axis(starts, idx, 1) + TWO_PI * lap
-    rl = np.take_along_axis(lengths, idx, 1)
-    rf = np.take_along_axis(feas, idx, 1)
-    rb = np.take_along_axis(breaker, idx, 1)
-    run = np.cumsum(rb, axis=1) - rb                              # breakers before each arc = its run number
-    rows = np.arange(n)[:, None]
-    run_len = np.bincount((rows * (k + 1) + run).ravel(), weights=(rl * rf).ravel(),
-                          minlength=n * (k + 1)).reshape(n, k + 1)
-    run_start = np.zeros((n, k + 1))
-    run_start[:, 0] = rs[:, 0]
-    br, bt = np.nonzero(rb)
-    run_start[br, run[br, bt] + 1] = rs[br, bt] + rl[br, bt]
-    best = np.argmax(run_len, axis=1)
-    best_len = run_len[np.arange(n), best]
+    # runs of feasible arcs, found on the circle laid out twice so that a run may wrap past +-pi:
+    # the run ending at arc t has length c_t - c_(last breaker before t), c the cumulative feasible length
+    len2 = np.concatenate([lengths, lengths], axis=1)
+    ends2 = np.concatenate([ends, ends + TWO_PI], axis=1)
+    feas2 = np.concatenate([feas, feas], axis=1)
+    cum = np.cumsum(np.where(feas2, len2, 0.0), axis=1)
+    run = cum - np.maximum.accumulate(np.where(np.concatenate([breaker, breaker], axis=1), cum, 0.0), axis=1)
+    run = np.where(feas2, run, 0.0)
+    best = np.argmax(run, axis=1)
+    best_len = run[rows, best]
     feasible = whole | (best_len > 0)
 
     if pref is None:
-        psi = wrap(run_start[np.arange(n), best] + 0.5 * best_len)
-        psi = np.where(whole, 0.0, psi)
+        psi = np.where(whole, 0.0, wrap(ends2[rows, best] - 0.5 * best_len))
     else:
         psi = pref.copy()
-        bad = ~whole & feasible & (violation(joints, pref[:, None])[:, 0] > 0.0)
+        bad = ~whole & feasible & ~table[_sign_keys(fa, fb, fc, pref[:, None])[:, 0]]
         if bad.any():
+            # every (end - run, end) is a feasible interval and together they cover the feasible set
             p = pref[bad][:, None]
-            s, ln = run_start[bad], run_len[bad]
-            e = s + ln
-            ds, de = np.abs(wrap(p - s)), np.abs(wrap(p - e))
-            ds = np.where(ln > 0, ds, np.inf)
-            de = np.where(ln > 0, de, np.inf)
+            e, ln = ends2[bad], run[bad]
+            st = e - ln
+            ds = np.where(ln > 0, np.abs(wrap(p - st)), np.inf)
+            de = np.where(ln > 0, np.abs(wrap(p - e)), np.inf)
             use_end = de < ds
-            dist = np.where(use_end, de, ds)
-            j = np.argmin(dist, axis=1)
+            j = np.argmin(np.minimum(ds, de), axis=1)
             r = np.arange(len(j))
-            psi[bad] = wrap(np.where(use_end[r, j], e[r, j], s[r, j]))
+            psi[bad] = wrap(np.where(use_end[r, j], e[r, j], st[r, j]))
 
     stuck = ~feasible
     if stuck.any():

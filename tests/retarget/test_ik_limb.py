@@ -1,0 +1,272 @@
+"""The SRS Limb: exact inverse of forward kinematics, limits, swivel modes, reach, degenerate targets."""
+import numpy as np
+import pytest
+
+from rig import forward_kinematics, humanoid
+from rig.rotation import euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_identity, quat_to_matrix
+from retarget import RetargetError
+from retarget.ik import Limb
+
+SK = humanoid(1)
+LIMBS = {
+    "l_leg": ("l_hip", "l_knee", "l_talocrural"),
+    "r_leg": ("r_hip", "r_knee", "r_ankle"),
+    "l_arm": ("l_shoulder", "l_elbow", "l_radiocarpal"),
+    "r_arm": ("r_shoulder", "r_elbow", "r_wrist"),
+}
+ORDER = "XZY"
+
+
+def limb_of(name, skeleton=SK, **kw):
+    return Limb(skeleton, *LIMBS[name], **kw)
+
+
+def random_poses(limb, n, rng):
+    """Random joint rotations within the skeleton's limits: (q (n, 3, 4), end rotation (n, 3, 3))."""
+    sk = limb.skeleton
+    r, m, e = limb.joints
+    lo, hi = sk.lower[[r, m, e]], sk.upper[[r, m, e]]
+    ang = rng.uniform(lo, hi, (n, 3, 3))
+    perm = [0, 2, 1]  # XZY order: angles about x, z, y
+    r1 = euler_to_matrix(ang[:, 0, perm], ORDER)
+    rh = euler_to_matrix(np.stack([ang[:, 1, 0], np.zeros(n), np.zeros(n)], -1), "XYZ")
+    r2 = euler_to_matrix(ang[:, 2, perm], ORDER)
+    return matrix_to_quat(np.stack([r1, rh, r2], 1)), r1 @ rh @ r2
+
+
+def within_limits(limb, q, tol=1e-9):
+    """Independent check with rig's Euler decomposition: each spherical joint has a family within its limits,
+    the hinge is a pure x rotation inside its range."""
+    sk = limb.skeleton
+    m = quat_to_matrix(q)
+    ok = np.ones(len(q), bool)
+    for slot, j in ((0, limb.joints[0]), (2, limb.joints[2])):
+        a = matrix_to_euler(m[:, slot], ORDER)                      # angles about x, z, y
+        twin = (np.stack([a[:, 0] + np.pi, np.pi - a[:, 1], a[:, 2] + np.pi], -1) + np.pi) % (2 * np.pi) - np.pi
+        lo = sk.lower[j][[0, 2, 1]]
+        hi = sk.upper[j][[0, 2, 1]]
+        # angles are taken modulo a turn (a limit of -pi also admits +pi)
+        fam = [np.all((x - lo + tol) % (2 * np.pi) <= hi - lo + 2 * tol, axis=1) for x in (a, twin)]
+        ok &= fam[0] | fam[1]
+    h = m[:, 1]
+    theta = np.arctan2(h[:, 2, 1], h[:, 1, 1])
+    j = limb.joints[1]
+    ok &= np.abs(h[:, 0, 0] - 1) < tol
+    ok &= (theta >= sk.lower[j, 0] - tol) & (theta <= sk.upper[j, 0] + tol)
+    return ok
+
+
+@pytest.mark.parametrize("name", list(LIMBS))
+def test_fk_of_ik_is_the_target_for_reachable_targets(name):
+    rng = np.random.default_rng(7)
+    limb = limb_of(name)
+    q0, g0 = random_poses(limb, 4000, rng)
+    x = limb.forward(q0)
+    q, info = limb.solve(x)
+    assert np.all(info.reached) and np.all(info.limits_ok)
+    assert np.abs(limb.forward(q) - x).max() < 1e-9
+    q, info = limb.solve(x, g0)
+    assert np.all(info.reached) and np.all(info.limits_ok)
+    assert np.abs(limb.forward(q) - x).max() < 1e-9
+    end = quat_to_matrix(q[:, 0]) @ quat_to_matrix(q[:, 1]) @ quat_to_matrix(q[:, 2])
+    assert np.abs(end - g0).max() < 1e-9
+    assert info.orientation_error.max() < 1e-9 and info.error.max() < 1e-9
+    assert np.all(within_limits(limb, q))
+
+
+def test_forward_agrees_with_rig_fk_in_world_frames():
+    rng = np.random.default_rng(3)
+    limb = limb_of("l_arm")
+    q, _ = random_poses(limb, 50, rng)
+    full = quat_identity(50, len(SK))
+    full[:, limb.joints] = q
+    full[:, SK.index("vl5")] = matrix_to_quat(euler_to_matrix(rng.uniform(-0.5, 0.5, (50, 3))))
+    world = forward_kinematics(SK, full, root_position=rng.uniform(-1, 1, (50, 3)))
+    base = world[:, SK.parents[limb.joints[0]]]
+    assert np.abs(limb.forward(q, base) - world[:, limb.joints[2], :3, 3]).max() < 1e-12
+    assert np.abs(limb.middle(q, base) - world[:, limb.joints[1], :3, 3]).max() < 1e-12
+    # world targets and orientations with ``base``: the solution lands on them in rig.fk
+    qs, info = limb.solve(world[:, limb.joints[2], :3, 3], world[:, limb.joints[2], :3, :3], base=base)
+    full[:, limb.joints] = qs
+    again = forward_kinematics(SK, full, root_position=world[:, 0, :3, 3])
+    assert np.abs(again[:, limb.joints[2], :3, 3] - world[:, limb.joints[2], :3, 3]).max() < 1e-9
+    assert np.abs(again[:, limb.joints[2], :3, :3] - world[:, limb.joints[2], :3, :3]).max() < 1e-9
+
+
+@pytest.mark.parametrize("name", ["l_leg", "r_arm"])
+def test_limits_never_violated_over_many_random_targets(name):
+    rng = np.random.default_rng(11)
+    limb = limb_of(name)
+    n = 100_000
+    reach = limb.reach[1]
+    x = rng.uniform(-1.3 * reach, 1.3 * reach, (n, 3))
+    q, info = limb.solve(x)
+    assert np.all(within_limits(limb, q))
+    assert not np.any(np.isnan(q))
+    g = euler_to_matrix(rng.uniform(-np.pi, np.pi, (n, 3)))
+    q, info = limb.solve(x, g)
+    assert np.all(within_limits(limb, q))
+    # plenty of these are out of reach or impossible for the limits, and they are flagged as such
+    assert 0 < info.limits_ok.mean() < 1 and 0 < info.reached.mean() < 1
+    # what is flagged ok lands on the request
+    ok = info.ok
+    assert np.abs(limb.forward(q[ok]) - x[ok]).max() < 1e-9
+    assert info.orientation_error[ok].max() < 1e-9
+
+
+def _feasible_grid(limb, x, goal=None, k=720):
+    """Brute force: the grid swivels a requested solve keeps unchanged (those within every limit)."""
+    grid = np.linspace(-np.pi, np.pi, k, endpoint=False)
+    xs = np.repeat(x[None], k, 0)
+    gs = None if goal is None else np.repeat(goal[None], k, 0)
+    _, info = limb.solve(xs, gs, swivel=grid)
+    return grid, np.abs(np.angle(np.exp(1j * (info.swivel - grid)))) < 1e-12
+
+
+def test_requested_swivel_is_honoured_when_feasible_and_clamped_to_the_nearest_otherwise():
+    rng = np.random.default_rng(5)
+    limb = limb_of("l_arm")
+    q0, _ = random_poses(limb, 300, rng)
+    x = limb.forward(q0)
+    elbow = limb.middle(q0)
+    psi = limb.swivel_of(elbow, x)
+    q, info = limb.solve(x, swivel=psi)
+    assert np.all(info.limits_ok)
+    assert np.abs(info.swivel - psi).max() < 1e-12
+    assert np.abs(limb.middle(q) - elbow).max() < 1e-9
+    # the reference-elbow mode recovers the same elbow
+    q, info = limb.solve(x, reference=elbow)
+    assert np.abs(limb.middle(q) - elbow).max() < 1e-9
+    # a request outside the feasible set moves to the nearest feasible swivel
+    for t in x[:6]:
+        grid, feas = _feasible_grid(limb, t)
+        if feas.all() or not feas.any():
+            continue
+        bad = grid[~feas][len(grid[~feas]) // 2]
+        _, info = limb.solve(t, swivel=bad)
+        assert info.limits_ok
+        d = np.abs(np.angle(np.exp(1j * (grid[feas] - bad))))
+        got = abs(np.angle(np.exp(1j * (info.swivel - bad))))
+        assert got <= d.min() + 1e-9
+
+
+def test_free_swivel_is_the_middle_of_the_largest_feasible_interval():
+    rng = np.random.default_rng(9)
+    limb = limb_of("r_leg")
+    q0, g0 = random_poses(limb, 20, rng)
+    x = limb.forward(q0)
+    step = 2 * np.pi / 720
+    checked = 0
+    for t, g in zip(x, g0):
+        grid, feas = _feasible_grid(limb, t, g)
+        if feas.all() or not feas.any():
+            continue
+        # longest circular run of feasible grid points
+        roll = np.argmin(feas)
+        f = np.roll(feas, -roll)
+        gr = np.roll(grid, -roll)
+        best, best_mid, i = 0, None, 0
+        while i < len(f):
+            if f[i]:
+                j = i
+                while j < len(f) and f[j]:
+                    j += 1
+                if j - i > best:
+                    best, best_mid = j - i, gr[i] + 0.5 * (j - i - 1) * step + (2 * np.pi if gr[i] > gr[j - 1] else 0)
+                i = j
+            else:
+                i += 1
+        _, info = limb.solve(t, g)
+        assert abs(np.angle(np.exp(1j * (info.swivel - best_mid)))) < 2 * step
+        checked += 1
+    assert checked > 5
+
+
+def test_unreachable_targets_are_clamped_to_the_reach_and_flagged():
+    limb = limb_of("l_leg")
+    lo, hi = limb.reach
+    d = np.array([[0.0, -1.0, 0.2], [0.3, -0.2, 0.9], [0.0, -1.0, 0.0]])
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    x = d * np.array([[hi * 1.5], [hi + 0.01], [lo * 0.5]])
+    q, info = limb.solve(x)
+    assert not info.reached.any()
+    assert np.allclose(info.miss, [hi * 0.5, 0.01, lo * 0.5], atol=1e-12)
+    got = limb.forward(q)
+    assert np.allclose(got, d * np.array([[hi], [hi], [lo]]), atol=1e-9)
+    assert np.allclose(info.error, info.miss, atol=1e-9)
+    assert np.all(within_limits(limb, q))
+
+
+def test_infeasible_orientation_is_flagged_and_still_within_limits():
+    limb = limb_of("l_leg")
+    x = np.array([0.0, -0.8, 0.05])
+    # the foot turned half round about the leg: no ankle or hip within limits can do that
+    g = euler_to_matrix(np.array([0.0, np.pi, 0.0]), "XYZ")
+    q, info = limb.solve(x, g)
+    assert not info.limits_ok and info.reached
+    assert within_limits(limb, q[None])[0]
+    assert not np.any(np.isnan(q))
+
+
+def test_degenerate_targets_give_no_nan():
+    for name in LIMBS:
+        limb = limb_of(name)
+        lo, hi = limb.reach
+        p = limb.chain.projection
+        x = np.array([[0.0, 0.0, 0.0],             # at the shoulder / hip
+                      [0.0, -hi, 0.0],             # fully stretched straight down
+                      p * hi * 0.9,                 # on the swivel projection axis
+                      p * hi * 2.0,
+                      [1e-13, 0.0, 0.0]])
+        for goal in (None, np.eye(3)):
+            q, info = limb.solve(x, None if goal is None else np.repeat(goal[None], len(x), 0))
+            assert not np.any(np.isnan(q)) and not np.any(np.isnan(info.angles))
+            assert np.all(within_limits(limb, q))
+        q, info = limb.solve(x, reference=np.zeros((len(x), 3)))
+        assert not np.any(np.isnan(q))
+
+
+def test_left_and_right_limbs_are_mirror_images():
+    rng = np.random.default_rng(2)
+    left, right = limb_of("l_arm"), limb_of("r_arm")
+    q0, g0 = random_poses(left, 200, rng)
+    x = left.forward(q0)
+    s = np.diag([-1.0, 1.0, 1.0])
+    ql, il = left.solve(x, g0, swivel=0.3)
+    qr, ir = right.solve(x * [-1, 1, 1], s @ g0 @ s, swivel=0.3)
+    mirrored = ql * np.array([1.0, 1.0, -1.0, -1.0])
+    assert np.allclose(qr, mirrored, atol=1e-9) or np.allclose(qr, -mirrored, atol=1e-9)
+    assert np.array_equal(il.limits_ok, ir.limits_ok)
+
+
+def test_aiming_points_the_hand_axis_at_the_target():
+    rng = np.random.default_rng(4)
+    limb = limb_of("l_arm", limits=False)
+    x = np.array([[0.1, -0.4, 0.2]] * 20)
+    aim = rng.uniform(-1, 1, (20, 3))
+    axis = np.array([0.0, -1.0, 0.0])
+    q, info = limb.solve(x, aim=aim, axis=axis)
+    tf = limb.forward_transforms(q)
+    pointing = np.einsum("nij,j->ni", tf[:, 2, :3, :3], axis)
+    want = aim - x
+    want /= np.linalg.norm(want, axis=1, keepdims=True)
+    assert np.abs(pointing - want).max() < 1e-9
+    assert np.abs(limb.forward(q) - x).max() < 1e-9
+
+
+def test_any_limb_lengths_and_a_single_target():
+    sk = humanoid(1, height=0.5)
+    limb = Limb(sk, "l_hip", "l_knee", "l_ankle")
+    rng = np.random.default_rng(8)
+    q0, g0 = random_poses(limb, 5, rng)
+    x = limb.forward(q0)
+    q, info = limb.solve(x[0], g0[0])
+    assert q.shape == (3, 4) and info.reached.shape == () and bool(info.ok)
+    assert np.abs(limb.forward(q) - x[0]).max() < 1e-9
+
+
+def test_bad_chains_are_refused():
+    with pytest.raises(RetargetError, match="child"):
+        Limb(SK, "l_hip", "l_talocrural", "l_knee")
+    with pytest.raises(Exception, match="unknown joint"):
+        Limb(SK, "l_hip", "l_knee", "l_foot")
