@@ -11,7 +11,6 @@ import numpy as np
 
 from rig import Clip
 
-from .phases import FLAT, HEEL_OFF, HEEL_ROCKER, LEFT, RIGHT
 
 G = 9.81
 
@@ -65,33 +64,34 @@ def zmp(com: np.ndarray, rate: float, ground: float = 0.0) -> np.ndarray:
     return com[:, [0, 2]] - zc / G * acc[:, [0, 2]]
 
 
-def support_points(clip: Clip, states: dict, foot_width: float) -> tuple[np.ndarray, np.ndarray]:
-    """Corners (F, 8, 2) of each foot's ground contact (x, z) and which are in contact (F, 8)."""
+def support_points(clip: Clip, foot_width: float, ground: float = 0.0, tol: float | None = None):
+    """Corners (F, 8, 2) of each foot's ground contact (x, z) and which are in contact (F, 8).
+
+    A foot point is on the ground within ``tol`` m (default 1% of the foot's length): heel and toes down is the
+    whole sole; the heel alone is the heel's strip (a fifth of the foot); the ball or toes alone is the ball to
+    the toe tip."""
     sk = clip.skeleton
     sites = clip.site_positions()
     pos = clip.positions()
     names = [s.name for s in sk.sites]
     pts = np.zeros((clip.frames, 8, 2))
     on = np.zeros((clip.frames, 8), bool)
-    for k, leg in enumerate((LEFT, RIGHT)):
-        side = "l" if leg == LEFT else "r"
-        heel = sites[:, names.index(f"{side}_heel")][:, [0, 2]]
-        toe = sites[:, names.index(f"{side}_toe_tip")][:, [0, 2]]
-        ball = pos[:, sk.index(f"{side}_metatarsophalangeal")][:, [0, 2]]
+    for k, side in enumerate(("l", "r")):
+        heel3 = sites[:, names.index(f"{side}_heel")]
+        toe3 = sites[:, names.index(f"{side}_toe_tip")]
+        ball3 = pos[:, sk.index(f"{side}_metatarsophalangeal")]
+        heel, toe, ball = heel3[:, [0, 2]], toe3[:, [0, 2]], ball3[:, [0, 2]]
         axis = toe - heel
         length = np.linalg.norm(axis, axis=1, keepdims=True)
+        tl = 0.01 * float(np.median(length)) if tol is None else tol
         a = axis / np.maximum(length, 1e-9)
         n = np.stack([-a[:, 1], a[:, 0]], -1) * (0.5 * foot_width)
-        st = states[leg]
-        # the ball's distance along the foot, projected (the foot may be pitched about it)
-        ball_d = np.einsum("fi,fi->f", ball - heel, a)[:, None]
-        back = np.where((st == HEEL_OFF)[:, None], heel + ball_d * a, heel)
-        front = np.where((st == HEEL_ROCKER)[:, None], heel + 0.2 * length * a, toe)
-        if np.any(st == HEEL_OFF):  # rolled over the ball, the sole's contact starts at the ball
-            back = np.where((st == HEEL_OFF)[:, None], ball, back)
+        h_on = heel3[:, 1] - ground < tl
+        t_on = (toe3[:, 1] - ground < tl) | (ball3[:, 1] - ground < tl)
+        back = np.where((t_on & ~h_on)[:, None], ball, heel)
+        front = np.where((h_on & ~t_on)[:, None], heel + 0.2 * length * a, toe)
         pts[:, 4 * k:4 * k + 4] = np.stack([back - n, back + n, front + n, front - n], 1)
-        contact = (st == FLAT) | (st == HEEL_ROCKER) | (st == HEEL_OFF)
-        on[:, 4 * k:4 * k + 4] = contact[:, None]
+        on[:, 4 * k:4 * k + 4] = (h_on | t_on)[:, None]
     return pts, on
 
 
@@ -127,10 +127,10 @@ def polygon_margin(points: np.ndarray, valid: np.ndarray, p: np.ndarray) -> np.n
     return m
 
 
-def zmp_margin(clip: Clip, states: dict, foot_width: float, ground: float = 0.0, fractions=None) -> dict:
+def zmp_margin(clip: Clip, foot_width: float, ground: float = 0.0, fractions=None) -> dict:
     """ZMP trajectory and its margin inside the support polygon: {"com", "zmp", "margin" (F,), "min_margin"}."""
     com = centre_of_mass(clip, fractions)
     z = zmp(com, clip.rate, ground)
-    pts, on = support_points(clip, states, foot_width)
+    pts, on = support_points(clip, foot_width, ground)
     margin = polygon_margin(pts, on, z)
     return {"com": com, "zmp": z, "margin": margin, "min_margin": float(margin.min())}

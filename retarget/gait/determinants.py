@@ -32,6 +32,7 @@ class Determinants:
     """
 
     compass_gait: bool = True
+    flat_foot: bool = False                     # feet lift and land flat (robots without toe joints)
     pelvic_rotation: float = D(4.0)
     pelvic_tilt: float = D(5.0)
     stance_knee_flexion: float = D(15.0)
@@ -41,6 +42,8 @@ class Determinants:
     heel_strike_pitch: float = D(12.0)          # toe-up foot angle at heel strike
     lateral_fraction: float = 0.025             # lateral pelvic displacement amplitude / leg length
     lateral_hold: float = 0.45                  # share of the lateral amplitude held at lift-off and strike
+    zmp_lateral: float | None = None            # robots: lateral motion from the cart-table model, with the ZMP
+                                                # reference this share of the way to each stance foot's centre
     stand_knee_flexion: float = D(4.0)          # knees at the start and the end, standing
     pelvis_pitch: float = D(0.0)                # forward lean of the pelvis (robots walk crouched forward)
     trunk_counter_rotation: float = 0.6         # share of the pelvic rotation the spine undoes
@@ -130,3 +133,23 @@ def arm_swing(plan: StepPlan, t, det: Determinants) -> dict:
                                           [0.0]]), t)
         out[f"{side}_shoulder"], out[f"{side}_elbow"] = sh, el
     return out
+
+
+def zmp_lateral_displacement(plan: StepPlan, t, foot_offset: float, share: float, com_height: float,
+                             rate: float) -> np.ndarray:
+    """Sideways pelvis offset (F,) m that keeps the cart-table ZMP on a reference: ``share`` of the way to the
+    stance foot's centre (``foot_offset`` m to the side) in single support, sliding across in double support.
+
+    For c - (z_c/g) c'' = p the bounded solution is the two-sided exponential smoothing of p with
+    omega = sqrt(g / z_c); a walk that starts and ends standing has p at rest at both ends, so no boundary terms
+    are needed beyond holding the ends."""
+    toward = -side_sign(plan.leg) * foot_offset * share  # the stance leg is the other one
+    times = np.concatenate([[0.0], plan.lift, plan.strike, [plan.t_end]])
+    vals = np.concatenate([[0.0], toward, toward, [0.0]])
+    order = np.argsort(times, kind="stable")
+    p = np.interp(t, times[order], vals[order])
+    omega = np.sqrt(9.81 / com_height)
+    half = int(np.ceil(8.0 / omega * rate))
+    k = np.exp(-omega * np.abs(np.arange(-half, half + 1)) / rate)
+    k /= k.sum()
+    return np.convolve(np.pad(p, half, mode="edge"), k, mode="valid")

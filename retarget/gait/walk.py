@@ -57,7 +57,8 @@ class Walker:
     """The parts of a walk that depend only on the skeleton: limbs, foot geometry, leg length. Reuse one to
     generate many walks on the same body."""
 
-    def __init__(self, skeleton: Skeleton):
+    def __init__(self, skeleton: Skeleton, actuated=None):
+        """``actuated``: the joints a robot can move (None: all). Keyframed joints outside it stay at rest."""
         for names in LEGS.values():
             for n in names[:4]:
                 if n not in skeleton:
@@ -70,14 +71,18 @@ class Walker:
         self.ground = float(min(sites[LEGS[leg][k]][1] for leg in LEGS for k in (4, 5)))
         self.feet = {leg: FootGeometry(sk.centers[sk.index(LEGS[leg][2])], sk.centers[sk.index(LEGS[leg][3])],
                                        sites[LEGS[leg][4]], sites[LEGS[leg][5]], self.ground) for leg in LEGS}
+        self.actuated = None if actuated is None else {sk.names[sk.index(n)] for n in actuated}
         self.root = sk.centers[0].copy()
         self.i_sacro = sk.index("sacroiliac")
         self.sacro_offset = sk.offsets[self.i_sacro]
         self.hip_offset = {leg: sk.centers[sk.index(LEGS[leg][0])] - self.root for leg in LEGS}
         self.leg_length = float(sk.centers[sk.index("l_hip"), 1] - self.ground)
+        from .balance import centre_of_mass  # the standing centre of mass sets the cart-table's height
+        self.com_height = float(centre_of_mass(Clip.rest(sk))[0, 1] - self.ground)
         self.idx = {n: sk.index(n) for leg in LEGS for n in LEGS[leg][:4]}
         for n in ("vl5", "skullbase", "l_shoulder", "r_shoulder", "l_elbow", "r_elbow"):
-            self.idx[n] = sk.index(n) if n in sk else None
+            ok = n in sk and (self.actuated is None or sk.names[sk.index(n)] in self.actuated)
+            self.idx[n] = sk.index(n) if ok else None
 
     def reach(self, leg: int, knee: float) -> float:
         """Hip-to-ankle distance (m) with the knee bent ``knee`` rad."""
@@ -104,10 +109,12 @@ class Walker:
         lift_pitch = {leg: (det.toe_off_plantarflexion + det.toe_off_shank_guess) * w_all[plan.leg == leg]
                       for leg in LEGS}
         lift_frames = {leg: np.clip(np.round(plan.of_leg(leg)[0] * rate).astype(int), 0, nf - 1) for leg in LEGS}
+        if det.flat_foot:
+            lift_pitch = {leg: np.zeros(int(np.sum(plan.leg == leg))) for leg in LEGS}
         for final in (False, True):
             feet = {leg: self._foot(plan, leg, t, det, path, lift_pitch[leg], w_all[plan.leg == leg]) for leg in LEGS}
             pel = self._pelvis(plan, t, det, path, feet)
-            if final:
+            if final or det.flat_foot:
                 break
             for leg in LEGS:
                 k = lift_frames[leg]
@@ -127,7 +134,7 @@ class Walker:
 
     def _foot(self, plan, leg, t, det, path, lift_pitch, w):
         foot = self.feet[leg]
-        strike_pitch = det.heel_strike_pitch * w
+        strike_pitch = (0.0 if det.flat_foot else det.heel_strike_pitch) * w
         ph = leg_phase(plan, leg, t)
         pitch = foot_pitch(plan, leg, t, lift_pitch, strike_pitch)
         _, _, start, end = plan.of_leg(leg)
@@ -148,7 +155,11 @@ class Walker:
         g = s0 - dt.pelvis_distance(plan, t, 1.0)  # s_p is linear in the lead
         yaw = dt.pelvic_rotation(plan, t, det.pelvic_rotation)
         roll = dt.pelvic_tilt(plan, t, det.pelvic_tilt)
-        lat = dt.lateral_displacement(plan, t, det.lateral_fraction * self.leg_length, det.lateral_hold)
+        if det.zmp_lateral is None:
+            lat = dt.lateral_displacement(plan, t, det.lateral_fraction * self.leg_length, det.lateral_hold)
+        else:
+            lat = dt.zmp_lateral_displacement(plan, t, abs(self.feet[LEFT].ankle[0] - self.root[0]),
+                                              det.zmp_lateral, self.com_height, self.rate)
         if det.lead_fraction is None:
             cand = s0[None] - leads[:, None] * g[None]
             ymax = self._ymax(path, cand, yaw, roll, lat, det, feet)[0]

@@ -1,0 +1,195 @@
+"""Robot mode: the human walk generator scaled to a robot's body (Froude scaling), kept inside the profile's
+joint position and velocity limits and balanced (cart-table ZMP inside the support polygon with a margin).
+
+Dynamic similarity (Alexander): walks of legs of length L are alike at equal Froude number v^2 / (g L), so
+cadence scales with sqrt(g / L) and lengths with L. A robot of leg length L_r walking like a person of leg length
+L_h at cadence f_h takes ``f_r = f_h * sqrt(L_h / L_r)`` steps/min and keeps the double-support share that
+eq. 7.21 gives at f_h. Its steps are the human relation (7.17) scaled by L_r / L_h and by ``step_scale`` (small
+feet need short steps to keep the ZMP on them): the effective height in 7.17 is
+``H_eff = step_scale * H_h * (L_r / L_h) ** 1.5``.
+
+Gait defaults come from the profile's ``[walk]`` table::
+
+    [walk]
+    human_cadence = 110        # steps/min of the person the robot walks like (its cadence is Froude-scaled)
+    step_scale = 0.25          # share of the Froude-scaled human step length
+    foot_width = 0.04          # m, sole width for the support polygon
+    zmp_margin = 0.01          # m, the least margin the balance search aims for
+    stance_knee_flexion = 0.6  # rad; robots walk crouched
+    [walk.determinants]        # any Determinants field, e.g. arm_swing = 0.2
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from rig import humanoid
+from rig.profile import Profile
+
+from ..actuation import joint_to_actuator_angles
+from ..errors import RetargetError
+from .balance import zmp_margin
+from .determinants import Determinants
+from .params import MAX_CADENCE, GaitTiming, ds_fraction_of_cycle, timing
+from .path import Path
+from .walk import Walker, WalkResult
+
+HUMAN_HEIGHT = 1.75
+HUMAN_LEG = float(humanoid(1, HUMAN_HEIGHT).centers[humanoid(1).index("l_hip"), 1])
+
+DEFAULTS = {"human_cadence": 110.0, "step_scale": 0.25, "foot_width": None, "zmp_margin": 0.01,
+            "stance_knee_flexion": math.radians(30.0)}
+#: a robot's feet do not roll and its spine does not counter-rotate; these replace the human defaults
+#: (ZMP walkers keep the pelvis at one height on bent knees: the compass gait's bobbing costs knee speed)
+ROBOT_DETERMINANTS = dict(flat_foot=True, compass_gait=False, pelvic_rotation=math.radians(2.0),
+                          pelvic_tilt=math.radians(0.0), heel_strike_knee_flexion=math.radians(25.0),
+                          stand_knee_flexion=math.radians(25.0), trunk_counter_rotation=0.0, apex_fraction=0.08,
+                          apex_at=0.5, arm_swing=math.radians(8.0), elbow_flexion=math.radians(20.0), elbow_swing=0.0,
+                          lateral_hold=0.6, lead_fraction=0.5, velocity_ramp=0.4, zmp_lateral=1.0)
+
+
+@dataclass
+class RobotWalk:
+    """A robot walk: the generated walk, its actuator angles and the checks a user reads before sending it."""
+
+    result: WalkResult
+    angles: np.ndarray              # (F, A) actuator angles, rad, in profile order
+    min_zmp_margin: float           # m, worst over the walk (positive: the ZMP never left the feet)
+    worst_position: tuple           # (actuator, how far inside its limits in rad; negative is outside)
+    worst_velocity: tuple           # (actuator, peak |rate| / max_velocity)
+    balance: dict = field(default_factory=dict)
+    notes: list = field(default_factory=list)  # what the generator changed to stay within limits
+
+    @property
+    def clip(self):
+        return self.result.clip
+
+
+class RobotGait:
+    """A profile's walking body: leg length, Froude-scaled relations, limits and the balance search."""
+
+    def __init__(self, profile: Profile):
+        self.profile = profile
+        raw = dict(profile.section("walk"))
+        extra = raw.pop("determinants", {}) or {}
+        unknown = sorted(set(raw) - set(DEFAULTS))
+        if unknown:
+            raise RetargetError(f"profile {profile.name!r}: unknown [walk] keys {', '.join(unknown)} "
+                                f"(known: {', '.join(DEFAULTS)})")
+        self.cfg = {**DEFAULTS, **raw}
+        if profile.kind != "humanoid":
+            raise RetargetError(f"profile {profile.name!r} is a {profile.kind}, not a humanoid: it cannot walk")
+        joints = {a.joint for a in profile.actuators}
+        self.walker = Walker(profile.skeleton, actuated=joints)
+        self.leg = self.walker.leg_length
+        self.ratio = self.leg / HUMAN_LEG
+        foot = self.walker.feet[0]
+        self.foot_width = float(self.cfg["foot_width"] or 0.4 * foot.length)
+        det = {**ROBOT_DETERMINANTS, "stance_knee_flexion": float(self.cfg["stance_knee_flexion"])}
+        self.determinants = Determinants().with_(**det).with_(**extra)
+
+    @property
+    def froude_cadence(self) -> float:
+        """steps/min: the human reference cadence scaled to this leg length."""
+        return float(self.cfg["human_cadence"]) / math.sqrt(self.ratio)
+
+    def timing(self, *, speed=None, step_length=None, cadence=None, t_ds=None, ds_scale: float = 1.0) -> GaitTiming:
+        """The gait from one of speed (m/s), step length (m) or cadence (steps/min); default the Froude cadence."""
+        h_eff = float(self.cfg["step_scale"]) * HUMAN_HEIGHT * self.ratio ** 1.5
+        if speed is None and step_length is None and cadence is None:
+            cadence = self.froude_cadence
+        probe = timing(h_eff, speed=speed, step_length=step_length, cadence=cadence, t_ds=t_ds,
+                       ds_fraction=0.2, max_cadence=MAX_CADENCE / math.sqrt(self.ratio))
+        f_h = probe.cadence_spm * math.sqrt(self.ratio)  # the person this robot walks like
+        ds = ds_fraction_of_cycle(f_h) * ds_scale
+        return timing(h_eff, cadence=probe.cadence_spm, t_ds=t_ds, ds_fraction=min(ds, 0.45),
+                      max_cadence=MAX_CADENCE / math.sqrt(self.ratio))
+
+    # --- checks ---------------------------------------------------------------------------------------------
+    def limits(self, result: WalkResult):
+        """Actuator angles (F, A) and the worst position margin and velocity ratio over the walk."""
+        acts = self.profile.actuators
+        ang = joint_to_actuator_angles(self.profile, result.clip.rotations)
+        lo, hi = self.profile.limits
+        inside = np.minimum(ang - lo, hi - ang).min(axis=0)
+        rate = np.abs(np.diff(ang, axis=0)).max(axis=0) * result.clip.rate if len(ang) > 1 else np.zeros(len(acts))
+        vmax = np.array([a.max_velocity for a in acts])
+        kp, kv = int(np.argmin(inside)), int(np.argmax(rate / vmax))
+        return ang, (acts[kp].name, float(inside[kp])), (acts[kv].name, float(rate[kv] / vmax[kv]))
+
+    def margin(self, result: WalkResult) -> dict:
+        return zmp_margin(result.clip, self.foot_width, self.walker.ground)
+
+    # --- the generator --------------------------------------------------------------------------------------
+    def walk(self, *, speed=None, step_length=None, cadence=None, t_ds=None, duration: float = 10.0,
+             rate: float | None = None, path: Path | None = None, balance: bool = True,
+             determinants: Determinants | None = None) -> RobotWalk:
+        """A balanced robot walk inside the profile's limits, or a RetargetError saying which limit stops it.
+
+        The balance search tries lateral pelvic displacements (how far and how long the pelvis sits over each
+        stance foot) and, if none keeps the ZMP margin, longer double support; it keeps the best margin."""
+        rate = float(self.profile.rate_hz if rate is None else rate)
+        det0 = self.determinants if determinants is None else determinants
+        target = float(self.cfg["zmp_margin"])
+        notes = []
+        tm = self.timing(speed=speed, step_length=step_length, cadence=cadence, t_ds=t_ds)
+        probe = det0
+        for attempt in range(4):
+            # joint speeds scale with cadence at a given step length: slow the stepping, keep the step
+            _, _, worst_v = self.limits(self.walker.walk(tm, duration, min(rate, 50.0), probe, path))
+            if worst_v[1] <= 0.97:
+                if attempt == 0 or best is None:
+                    best = self._search(tm, det0, duration, rate, path, balance)
+                _, _, worst_v = self.limits(best[0])
+                if worst_v[1] <= 1.0:
+                    break
+            f = tm.cadence_spm / (max(worst_v[1], 1.0) * 1.04)
+            notes.append(f"cadence lowered from {tm.cadence_spm:.0f} to {f:.0f} steps/min for {worst_v[0]}'s "
+                         f"max_velocity")
+            tm = _scaled(tm, cadence=f)
+            best = None
+        if best is None:
+            best = self._search(tm, det0, duration, rate, path, balance)
+        if balance and t_ds is None and best[1]["min_margin"] < target:
+            # longer double support gives the ZMP more time to cross between the feet
+            cand = self._search(_scaled(tm, ds_scale=1.4), det0, duration, rate, path, balance)
+            if cand[1]["min_margin"] > best[1]["min_margin"] and self.limits(cand[0])[2][1] <= 1.0:
+                best = cand
+                notes.append("double support lengthened x1.4 for balance")
+        res, b = best
+        ang, worst_p, worst_v = self.limits(res)
+        if worst_p[1] < -1e-9:
+            raise RetargetError(f"profile {self.profile.name!r}: this walk drives actuator {worst_p[0]} "
+                                f"{-worst_p[1]:.3f} rad past its limit; ask for shorter steps or a lower speed")
+        if worst_v[1] > 1.0:
+            raise RetargetError(f"profile {self.profile.name!r}: this walk turns actuator {worst_v[0]} at "
+                                f"{worst_v[1]:.2f} x its max_velocity; ask for a lower cadence")
+        return RobotWalk(res, ang, b["min_margin"], worst_p, worst_v, b, notes)
+
+    def _search(self, tm, det0, duration, rate, path, balance):
+        """The lateral pelvic displacement (the cart-table ZMP reference's reach over each stance foot) with the best
+        worst-case ZMP margin: (walk, margin)."""
+        if not balance:
+            res = self.walker.walk(tm, duration, rate, det0, path)
+            return res, self.margin(res)
+        # search at a coarse rate (accelerations resolve fine at 50 Hz), then generate the winner at full rate
+        coarse = min(rate, 50.0)
+        scores = {}
+        for share in (0.7, 0.85, 1.0, 1.15):  # how far over each stance foot the ZMP reference goes
+            res = self.walker.walk(tm, duration, coarse, det0.with_(zmp_lateral=share), path)
+            scores[share] = self.margin(res)["min_margin"]
+        share = max(scores, key=scores.get)
+        res = self.walker.walk(tm, duration, rate, det0.with_(zmp_lateral=share), path)
+        return res, self.margin(res)
+
+
+def _scaled(tm: GaitTiming, cadence: float | None = None, ds_scale: float = 1.0) -> GaitTiming:
+    """The same step length at another cadence and/or with the double support scaled (capped at 45% of a step)."""
+    f = tm.cadence_spm if cadence is None else cadence
+    t_cycle = 120.0 / f
+    t_step = t_cycle / 2.0
+    t_ds = min(tm.t_ds_s / tm.t_cycle_s * t_cycle * ds_scale, 0.45 * t_step)
+    return GaitTiming(f, tm.step_length_m, tm.step_length_m * f / 60.0, t_cycle, t_step, t_ds, t_step + t_ds,
+                      t_step - t_ds)
