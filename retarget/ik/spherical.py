@@ -56,6 +56,7 @@ class SphericalLimits:
         if np.any(self.lower > self.upper):
             raise RetargetError(f"a lower limit is above its upper limit in {self.lower} / {self.upper}")
         self.span = self.upper - self.lower
+        self._wrapped_lower = bool(np.all((self.lower >= -np.pi) & (self.lower < np.pi)))
         self.free = self.span >= TWO_PI - 1e-12
 
     @classmethod
@@ -84,14 +85,20 @@ class SphericalLimits:
         c = np.arctan2(-s * m_ij, m_ii)
         # at gimbal lock a and c share one degree of freedom; the atan2 of the tiny pair is still a valid split
         one = np.stack([a, b, c])
-        two = wrap(np.stack([a + np.pi, np.pi - b, c + np.pi]))
+        two = np.stack([a + np.pi, np.pi - b, c + np.pi])   # in [0, 2pi]: one turn back where past pi
+        two -= TWO_PI * (two >= np.pi)
         return one, two
 
     def violation(self, ang):
         """Angles (3, ...) -> (3, ...) how far each lies outside its limit (radians, 0 inside)."""
         lo = self.lower.reshape((3,) + (1,) * (np.ndim(ang) - 1))
         span = self.span.reshape(lo.shape)
-        over = (ang - lo) % TWO_PI - span
+        rel = ang - lo
+        if self._wrapped_lower:  # angles in [-pi, pi] and lower in [-pi, pi): one turn is enough
+            rel += TWO_PI * (rel < 0)
+        else:
+            rel %= TWO_PI
+        over = rel - span
         out = np.where(over > 0, np.minimum(over, TWO_PI - span - over), 0.0)
         return np.where(self.free.reshape(lo.shape), 0.0, out)
 

@@ -30,15 +30,19 @@ def _roots(a, b, c):
     return out
 
 
-def violation(joints, psi):
-    """Total limit violation (radians) of every joint at swivel angles psi (N, K) -> (N, K)."""
-    cos, sin = np.cos(psi), np.sin(psi)
+def violation(joints, psi, chunk: int = 4096):
+    """Total limit violation (radians) of every joint at swivel angles psi (N, K) -> (N, K).
+
+    Worked in row chunks: the temporaries of a whole batch would not stay in cache."""
     total = np.zeros(psi.shape)
-    for lim, m0, mc, ms in joints:
-        e = np.stack([m0[:, r, c][:, None] + cos * mc[:, r, c][:, None] + sin * ms[:, r, c][:, None]
-                      for r, c in lim.entry_index()])
-        one, two = lim.angles(e)
-        total += np.minimum(lim.violation(one).sum(0), lim.violation(two).sum(0))
+    for lo in range(0, psi.shape[0], chunk):
+        sl = slice(lo, lo + chunk)
+        cos, sin = np.cos(psi[sl]), np.sin(psi[sl])
+        for lim, m0, mc, ms in joints:
+            e = np.stack([m0[sl, r, c][:, None] + cos * mc[sl, r, c][:, None] + sin * ms[sl, r, c][:, None]
+                          for r, c in lim.entry_index()])
+            one, two = lim.angles(e)
+            total[sl] += np.minimum(lim.violation(one).sum(0), lim.violation(two).sum(0))
     return total
 
 
@@ -122,7 +126,7 @@ def choose_swivel(joints, n: int, preferred=None):
     if stuck.any():
         # no feasible arc: take the least-violating angle among the arc ends, their midpoints and a coarse ring
         sub = [(lim, m0[stuck], mc[stuck], ms[stuck]) for lim, m0, mc, ms in joints]
-        ring = np.broadcast_to(np.linspace(-np.pi, np.pi, 48, endpoint=False), (int(stuck.sum()), 48))
+        ring = np.broadcast_to(np.linspace(-np.pi, np.pi, 12, endpoint=False), (int(stuck.sum()), 12))
         cand = np.concatenate([starts[stuck], 0.5 * (starts + ends)[stuck], ring], axis=1)
         v = violation(sub, cand)
         psi[stuck] = wrap(cand[np.arange(len(cand)), np.argmin(v, axis=1)])
