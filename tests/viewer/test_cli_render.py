@@ -1,0 +1,75 @@
+"""`marionette render` and `marionette preview` end to end, as a user runs them (no display here)."""
+import imageio.v2 as imageio
+import imageio.v3 as iio
+import numpy as np
+import pytest
+
+from marionette.cli import main
+from rig.bvh import write_bvh
+
+from .conftest import posed_clip
+
+
+@pytest.fixture(scope="module")
+def walk_bvh(tmp_path_factory, skeleton):
+    path = tmp_path_factory.mktemp("clips") / "walk.bvh"
+    write_bvh(posed_clip(skeleton, frames=6), path)
+    return path
+
+
+def test_render_gif_has_the_selected_frames_at_the_asked_size(tmp_path, walk_bvh, capsys):
+    out = tmp_path / "walk.gif"
+    assert main(["render", str(walk_bvh), "--out", str(out), "--size", "96x72", "--frames", "1:4"]) == 0
+    frames = iio.imread(out)
+    assert frames.shape[:3] == (3, 72, 96)
+    assert np.abs(frames[0].astype(int) - frames[2].astype(int)).max() > 50   # the body moved
+    said = capsys.readouterr().out
+    assert "3 frame(s) 96x72" in said and "OpenGL" in said          # what was written and on which renderer
+
+
+def test_render_mp4_and_numbered_pngs(tmp_path, walk_bvh):
+    mp4 = tmp_path / "walk.mp4"
+    assert main(["render", str(walk_bvh), "--out", str(mp4), "--size", "96x72", "--frames", "0:3"]) == 0
+    reader = imageio.get_reader(mp4)
+    assert sum(1 for _ in reader) == 3 and reader.get_meta_data()["fps"] == pytest.approx(30)
+    png = tmp_path / "frame.png"
+    assert main(["render", str(walk_bvh), "--out", str(png), "--size", "96x72", "--frames", "4:6",
+                 "--method", "dqs", "--layers", "skin"]) == 0
+    assert sorted(p.name for p in tmp_path.glob("frame_*.png")) == ["frame_0004.png", "frame_0005.png"]
+    one = tmp_path / "one.png"
+    assert main(["render", str(walk_bvh), "--out", str(one), "--size", "96x72", "--frames", "2"]) == 0
+    assert imageio.imread(one).shape == (72, 96, 3)
+
+
+@pytest.mark.parametrize("args, message", [
+    (["--size", "640by480"], "--size must look like 640x480"),
+    (["--frames", "9:12"], "selects no frame"),
+    (["--layers", "skin,hair"], "unknown layer 'hair'"),
+    (["--skin", "body.obj"], "--skin 'body.obj'"),
+    (["--method", "fast"], "lbs or dqs"),
+])
+def test_bad_render_options_give_one_line_and_status_2(tmp_path, walk_bvh, capsys, args, message):
+    out = tmp_path / "x.gif"
+    assert main(["render", str(walk_bvh), "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+def test_unknown_output_type_and_missing_clip(tmp_path, walk_bvh, capsys):
+    assert main(["render", str(walk_bvh), "--out", str(tmp_path / "x.avi")]) == 2
+    assert "use .png, .gif or .mp4" in capsys.readouterr().err
+    assert main(["render", str(tmp_path / "none.bvh"), "--out", str(tmp_path / "x.gif")]) == 2
+    assert "none.bvh" in capsys.readouterr().err
+
+
+def test_preview_without_a_display_says_so_and_writes_a_file(tmp_path, walk_bvh, capsys, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    out = tmp_path / "preview.gif"
+    assert main(["preview", "--live", "--out", str(out), "--size", "64x48", "--seconds", "0.2"]) == 0
+    assert "no display" in capsys.readouterr().err
+    assert iio.imread(out).shape[0] == 6
+    assert main(["preview", str(walk_bvh), "--out", str(out), "--size", "64x48"]) == 0
+    assert iio.imread(out).shape[0] == 6
+    assert main(["preview"]) == 2
