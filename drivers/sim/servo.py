@@ -33,6 +33,9 @@ SHUTDOWN_REG = {"x": "Shutdown", "ax": "Shutdown", "sts": "Unloading_Condition",
 TEMP_LIMIT_REG = {"x": "Temperature_Limit", "ax": "Temperature_Limit", "sts": "Max_Temperature_Limit",
                   "scs": "Max_Temperature_Limit"}
 
+# A at stall (unverified: datasheet figures, roughly); the rest assume 1.4 A.
+STALL_CURRENT = {"xm430-w350": 2.3, "xm540-w270": 4.4, "xl330-m288": 1.47, "sts3215": 2.7}
+
 OK, ACCESS, RANGE, LIMIT = None, "access", "range", "limit"   # outcomes of a write, mapped to error bytes by engines
 
 
@@ -68,6 +71,10 @@ class SimServo:
                 self.ro[r.addr:r.addr + r.size] = b"\x01" * r.size
         self.a = {name: r.addr for name, r in table.items()}
         self._regs = table
+        self._goal_addr, self._goal_size = table["Goal_Position"].addr, table["Goal_Position"].size
+        self._torque_addr = table["Torque_Enable"].addr
+        self._feetech_level = "Response_Status_Level" in table
+        self._level_addr = table["Response_Status_Level" if self._feetech_level else "Status_Return_Level"].addr
         defaults[self.a["ID"]] = servo_id
         if baud is not None:
             code = next((c for c, b in fam.baud.items() if b == baud), None)
@@ -86,6 +93,11 @@ class SimServo:
         self.temperature = AMBIENT
         self.pending: tuple[int, bytes] | None = None   # reg write waiting for ACTION
         self._ticks_per_rad = model.ticks_per_rev / (2 * math.pi)
+        self._vel_unit = model.units["velocity"] * self._ticks_per_rad          # ticks/s per velocity count
+        self._current_unit = model.units.get("current", 0.0)
+        self._stall_current = STALL_CURRENT.get(model.name, 1.4)
+        self._stall_per_volt = model.stall_torque / model.nominal_voltage
+        self._clamped = fam.name in ("ax", "scs")   # potentiometer servos: the shaft stops at the ends of travel
         self.shaft = float(model.center)
         self._cfg = self._geo = None
         self.power_on()
@@ -99,12 +111,15 @@ class SimServo:
         return decode_signed(raw, enc, r.size) if enc else raw
 
     def set(self, name: str, value: int) -> None:
-        """Set register ``name`` directly (no write semantics): for physics and for tests poking a servo."""
+        """Set register ``name`` directly (no write semantics, no refusal): for tests poking a servo."""
+        self._put(name, value)
+        self._cfg = self._geo = None
+
+    def _put(self, name: str, value: int) -> None:
         r = self._regs[name]
         enc = self.model.family.signed.get(name)
         if enc:
             value = encode_signed(int(value), enc, r.size)
-        self._cfg = self._geo = None
         self.mem[r.addr:r.addr + r.size] = (int(value) & ((1 << (8 * r.size)) - 1)).to_bytes(
             r.size, "little" if self.little else "big")
 
@@ -133,9 +148,9 @@ class SimServo:
     @property
     def status_level(self) -> int:
         """Normalised to Dynamixel 2.0 meaning: 0 ping only, 1 ping and read, 2 everything."""
-        if self.family in ("sts", "scs"):
-            return 2 if self.mem[self.a["Response_Status_Level"]] else 1
-        return self.mem[self.a["Status_Return_Level"]]
+        if self._feetech_level:
+            return 2 if self.mem[self._level_addr] else 1
+        return self.mem[self._level_addr]
 
     def read(self, addr: int, length: int) -> bytes | None:
         """``length`` bytes from ``addr``, or None when the range leaves the control table."""
@@ -145,6 +160,8 @@ class SimServo:
 
     def write(self, addr: int, data: bytes) -> str | None:
         """Write ``data`` at ``addr`` with the servo's rules; returns OK (None), ACCESS, RANGE or LIMIT."""
+        if addr == self._goal_addr and len(data) == self._goal_size:
+            return self._write_goal(data)
         end = addr + len(data)
         if addr < 0 or end > self.size or not data:
             return RANGE
@@ -182,6 +199,18 @@ class SimServo:
                     self._hold_here()
         if self.torque and addr < goal + self._regs["Goal_Position"].size and end > goal:
             self._retarget()
+        return OK
+
+    def _write_goal(self, data: bytes) -> str | None:
+        """A whole Goal Position, which every sync write of a control loop sends: checked and applied, nothing else."""
+        verdict = self._check_goal(self._goal_addr, data)
+        if verdict:
+            return verdict
+        ga = self._goal_addr
+        self.mem[ga:ga + self._goal_size] = data
+        if self.mem[self._torque_addr]:
+            self.target = self._goal_to_shaft(int.from_bytes(data, self.model.family.byteorder,
+                                                             signed=self.family == "x"))
         return OK
 
     def _check_goal(self, addr: int, data: bytes) -> str | None:
@@ -320,16 +349,21 @@ class SimServo:
         vprof, amax, temp_limit, vmin, vmax_lim, speed_per_volt = self._cfg or self._config()
         volts = self.supply()
         start = self.shaft
-        if self.torque:
-            stall = self.model.stall_torque * max(volts, 1e-6) / self.model.nominal_voltage
-            frac = self.external_torque / stall
-            if self.shaft != self.target or self.vel:
-                self._move(dt, min(vprof, speed_per_volt * max(volts, 0.0)), amax, frac)
+        errbits = self.errbits
+        torque = self.mem[self._torque_addr]
+        if torque:
+            frac = self.external_torque / (self._stall_per_volt * max(volts, 1e-6))
+            vmax = speed_per_volt * max(volts, 0.0)
+            spin = self._spin_goal()
+            if spin is not None:
+                self._spin(dt, max(-vmax, min(vmax, spin)), amax, frac)
+            elif start != self.target or self.vel:
+                self._move(dt, min(vprof, vmax), amax, frac)
             self.load = max(-2.0, min(2.0, -frac))
-            if abs(frac) >= 1.0:
+            if frac >= 1.0 or frac <= -1.0:
                 self._overload_for += dt
                 if self._overload_for >= OVERLOAD_TIME:
-                    self._alarms |= self.errbits["overload"]
+                    self._alarms |= errbits["overload"]
             else:
                 self._overload_for = 0.0
         else:
@@ -337,21 +371,58 @@ class SimServo:
                 self.shaft = self.hand * self._ticks_per_rad + self.model.center
             self.vel = (self.shaft - start) / dt
             self.load = 0.0
-        if self.family in ("ax", "scs"):
-            self.shaft = min(max(self.shaft, 0.0), float(self.model.max_tick))
+        if self._clamped:
+            if self._wheel():
+                self.shaft %= self.model.max_tick + 1
+            else:
+                self.shaft = min(max(self.shaft, 0.0), float(self.model.max_tick))
         target_temp = AMBIENT + THERMAL_RISE * self.load * self.load
         if abs(target_temp - self.temperature) > 1e-3:
             self.temperature += (target_temp - self.temperature) * (1.0 - math.exp(-dt / THERMAL_TAU))
         if self.temperature >= temp_limit:
-            self._alarms |= self.errbits["overheat"]
+            self._alarms |= errbits["overheat"]
         if not vmin <= volts <= vmax_lim:
-            self._alarms |= self.errbits["voltage"]
+            self._alarms |= errbits["voltage"]
         elif self.family != "x":
-            self._alarms &= ~self.errbits["voltage"]     # AX/Feetech report the voltage condition while it lasts
-        if self.torque and self._alarms & self._shutdown_mask():
-            self.mem[self.a["Torque_Enable"]] = 0
+            self._alarms &= ~errbits["voltage"]     # AX/Feetech report the voltage condition while it lasts
+        if torque and self._alarms & self._shutdown_mask():
+            self.mem[self._torque_addr] = 0
             self.vel = 0.0
-        self._present()
+        self._present(volts)
+
+    def _wheel(self) -> bool:
+        """Velocity control: X Operating Mode 1, Feetech mode 1, AX/SCS with both angle limits 0 (wheel mode)."""
+        _, _, lo, hi, mode = self._geo or self._geometry()
+        if self.family in ("x", "sts"):
+            return mode == 1
+        return lo == 0 and hi == 0
+
+    def _spin_goal(self) -> float | None:
+        """The commanded shaft speed in ticks/s while in velocity control, else None."""
+        if not self._wheel():
+            return None
+        if self.family == "x":
+            raw = self.get("Goal_Velocity")
+        elif self.family == "ax":
+            raw = self.get("Moving_Speed")
+        else:
+            raw = self.get("Goal_Velocity")
+        return raw * self._vel_unit * (self._geo or self._geometry())[0]
+
+    def _spin(self, dt: float, goal: float, amax: float, frac: float) -> None:
+        """Velocity control over ``dt`` s: the speed ramps toward ``goal`` (ticks/s) at ``amax``, slowed by load."""
+        if goal and frac * goal < 0:
+            goal *= max(0.0, 1.0 - abs(frac))
+        v0 = self.vel
+        if amax == math.inf:
+            self.shaft += goal * dt
+            self.vel = goal
+            return
+        ramp = min(dt, abs(goal - v0) / amax)          # exact: ramp at amax, then cruise
+        a = math.copysign(amax, goal - v0)
+        self.shaft += v0 * ramp + 0.5 * a * ramp * ramp + goal * (dt - ramp) if ramp < dt else \
+            v0 * dt + 0.5 * a * dt * dt
+        self.vel = goal if ramp < dt else v0 + a * dt
 
     def _move(self, dt: float, vmax: float, amax: float, frac: float) -> None:
         """Integrate position control over ``dt`` s: trapezoid (finite ``amax``) or first order; ``frac`` is the
@@ -378,51 +449,45 @@ class SimServo:
                 break
         self.shaft, self.vel = x, vel
 
-    def _present(self) -> None:
+    def _present(self, volts: float | None = None) -> None:
         """Write the Present registers from the physical state."""
         u = self.model.units
+        volts = self.supply() if volts is None else volts
+        direction = (self._geo or self._geometry())[0]
         pos = round(self.present_ticks())
-        vel = round(self.vel * self._direction() / (u["velocity"] * self._ticks_per_rad))
+        vel = round(self.vel * direction / self._vel_unit)
         temp = max(0, min(255, round(self.temperature)))
-        volts = max(0, min(255, round(self.supply() / u["voltage"])))
+        volt_units = max(0, min(255, round(volts / u["voltage"])))
         moving = 1 if abs(self.vel) > 0.5 else 0
-        fam = self.family
-        if fam == "x":   # the hot path: X-series addresses are fixed across the family (drivers.models.X_SERIES)
+        if self.family == "x":   # the hot path: X-series addresses are fixed across the family (models.X_SERIES)
             mem = self.mem
             struct.pack_into("<i", mem, 132, pos)
             struct.pack_into("<i", mem, 128, vel)
-            if "current" in u:
-                cur = round(self.load * self._stall_current() / u["current"])
+            if self._current_unit:
+                cur = round(self.load * self._stall_current / self._current_unit)
                 struct.pack_into("<h", mem, 126, max(-32768, min(32767, cur)))
             else:
                 struct.pack_into("<h", mem, 126, max(-1000, min(1000, round(self.load / u["load"]))))
-            struct.pack_into("<H", mem, 144, volts)
+            struct.pack_into("<H", mem, 144, volt_units)
             mem[146] = temp
             mem[122] = moving
             mem[70] = self._alarms
             mem[69] = 1 if self.pending else 0
             return
+        put = self._put
         load = max(-1000, min(1000, round(self.load / u["load"])))
-        self.set("Present_Position", max(0, pos))
-        if fam == "ax":
-            self.set("Present_Speed", vel)
-            self.set("Present_Load", load)
-        else:
-            self.set("Present_Velocity", vel)
-            self.set("Present_Load", load)
-            if "Present_Current" in self.a:
-                self.set("Present_Current", round(abs(self.load) * self._stall_current() / u["current"]))
-        self.set("Present_Voltage", volts)
-        self.set("Present_Temperature", temp)
-        self.set("Moving", moving)
+        put("Present_Position", max(0, pos))
+        put("Present_Speed" if self.family == "ax" else "Present_Velocity", vel)
+        put("Present_Load", load)
+        if "Present_Current" in self.a:
+            put("Present_Current", round(abs(self.load) * self._stall_current / self._current_unit))
+        put("Present_Voltage", volt_units)
+        put("Present_Temperature", temp)
+        put("Moving", moving)
         if "Status" in self.a:
-            self.set("Status", self._alarms)
+            put("Status", self._alarms)
         if "Registered" in self.a:
-            self.set("Registered", 1 if self.pending else 0)
-
-    def _stall_current(self) -> float:
-        """A (unverified: datasheet stall currents, roughly)."""
-        return {"xm430-w350": 2.3, "xm540-w270": 4.4, "xl330-m288": 1.47, "sts3215": 2.7}.get(self.model.name, 1.4)
+            put("Registered", 1 if self.pending else 0)
 
     # --- helpers for tests and scripts -----------------------------------------------------------------------------
     @property

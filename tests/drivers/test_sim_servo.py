@@ -321,3 +321,28 @@ def test_bad_bus_arguments_are_one_line_errors():
         SimBus("dynamixel2", "xl430-w250", "1-x")
     with pytest.raises(BusError, match="IDs must be 0..252"):
         SimBus("dynamixel2", "xl430-w250", "250-260")
+
+
+def test_velocity_mode_spins_at_goal_velocity(xbus, clock):
+    dx_write(xbus, 1, 11, 1, 1)                              # Operating Mode 1: velocity control
+    dx_write(xbus, 1, 64, 1, 1)
+    dx_write(xbus, 1, 104, -100, 4)                          # -100 x 0.229 rpm
+    clock.advance(0.5)
+    assert dx_read(xbus, 1, 128, 4, signed=True) == -100
+    ticks = 100 * 0.229 / 60 * 4096 * 0.5
+    assert dx_read(xbus, 1, 132, 4, signed=True) == pytest.approx(2048 - ticks, abs=2)
+
+
+def test_ax_wheel_mode_turns_with_sign_magnitude_speed(clock):
+    bus = SimBus("dynamixel1", "ax-12a", "1", clock=clock)
+    for pkt in (d1.write(1, 6, bytes(4)), d1.write(1, 24, b"\x01"), d1.write(1, 32, (200).to_bytes(2, "little"))):
+        bus.write(pkt)
+    clock.advance(0.2)
+    bus.write(d1.read(1, 38, 2))
+    speed = int.from_bytes(d1.decode_status(d1.split(bus.read())[0][-1]).params, "little")
+    assert speed == 200                                      # CCW: sign bit 10 clear
+    bus.write(d1.write(1, 32, (200 | 1 << 10).to_bytes(2, "little")))   # CW
+    clock.advance(0.2)
+    bus.write(d1.read(1, 38, 2))
+    speed = int.from_bytes(d1.decode_status(d1.split(bus.read())[0][-1]).params, "little")
+    assert speed == 200 | 1 << 10
