@@ -94,3 +94,36 @@ def timing(height: float, *, speed: float | None = None, step_length: float | No
     if not 0.0 < t_ds < t_step:
         raise RetargetError(f"double support t_ds = {t_ds:.3f} s must lie between 0 and half a cycle ({t_step:.3f} s)")
     return GaitTiming(f, sl, sl * f / 60.0, t_cycle, t_step, t_ds, t_step + t_ds, t_step - t_ds)
+
+
+def run_timing(height: float, *, speed: float | None = None, cadence: float | None = None,
+               step_length: float | None = None, duty: float = 0.36) -> GaitTiming:
+    """A running gait: each foot is down ``duty`` of the cycle (under a half, so both feet are off the ground
+    between steps: the flight phase; ``t_ds_s`` comes out negative, minus the flight time).
+
+    Cadence defaults to about 145 + 8 v steps/min for a 1.75 m runner at v m/s, scaled by sqrt(1.75 / H)."""
+    if not 0.1 <= duty < 0.5:
+        raise RetargetError(f"a run's duty factor (stance share of a cycle) must lie in [0.1, 0.5), got {duty}")
+    if not height > 0:
+        raise RetargetError(f"body height must be positive, got {height} m")
+    k = math.sqrt(1.75 / height)
+    if sum(v is not None for v in (speed, cadence, step_length)) > 2:
+        raise RetargetError("give at most two of speed, cadence and step length for a run")
+    if speed is not None and speed <= 0 or cadence is not None and cadence <= 0 or \
+            step_length is not None and step_length <= 0:
+        raise RetargetError("running speed, cadence and step length must be positive")
+    if cadence is None:
+        if speed is None and step_length is None:
+            speed = 3.0 * height / 1.75
+        if speed is not None:
+            cadence = (145.0 + 8.0 * speed * 1.75 / height) * k
+        else:
+            cadence = 165.0 * k
+    if speed is None:
+        speed = (step_length if step_length is not None else 1.0 * height / 1.75 * 1.09) * cadence / 60.0
+    sl = speed * 60.0 / cadence
+    t_cycle = 120.0 / cadence
+    t_step = t_cycle / 2.0
+    t_stance = duty * t_cycle
+    t_ds = t_stance - t_step
+    return GaitTiming(cadence, sl, speed, t_cycle, t_step, t_ds, t_stance, t_step - t_ds)

@@ -86,8 +86,11 @@ def plan_steps(timing: GaitTiming, duration: float, first: int = RIGHT, t_start:
     e[-1] = 0.0  # the last foot comes alongside the other one
     land = np.cumsum(e) * timing.step_length_m
     start = np.concatenate([[0.0, 0.0], land[:-2]])
-    return StepPlan(timing, leg, lift, strike, start, land, float(strike[-1] + t_settle),
-                    0.6 * timing.t_ds_s, timing.t_ds_s + 0.25 * timing.t_swing_s)
+    if timing.t_ds_s > 0:
+        rocker, heel_off = 0.6 * timing.t_ds_s, timing.t_ds_s + 0.25 * timing.t_swing_s
+    else:  # running: a short stance between flights
+        rocker, heel_off = 0.15 * timing.t_stance_s, 0.4 * timing.t_stance_s
+    return StepPlan(timing, leg, lift, strike, start, land, float(strike[-1] + t_settle), rocker, heel_off)
 
 
 @dataclass
@@ -127,10 +130,9 @@ def leg_phase(plan: StepPlan, leg: int, t) -> LegPhase:
 
 
 def support_intervals(plan: StepPlan) -> dict:
-    """Double- and single-support intervals (start, end) (n, 2), s, for plots and checks."""
-    ds = [(0.0, plan.lift[0])]
-    ss = []
-    for i in range(plan.steps):
-        ss.append((plan.lift[i], plan.strike[i]))
-        ds.append((plan.strike[i], plan.lift[i + 1] if i + 1 < plan.steps else plan.t_end))
-    return {"double": np.array(ds), "single": np.array(ss)}
+    """Double-support (both feet down) and flight (both up) intervals (start, end) (n, 2), s."""
+    nxt = np.concatenate([plan.lift[1:], [plan.t_end]])
+    both_down = np.concatenate([[[0.0, plan.lift[0]]], np.stack([plan.strike, nxt], 1)])
+    ds = both_down[both_down[:, 1] > both_down[:, 0]]
+    flight = np.stack([nxt[:-1], plan.strike[:-1]], 1)
+    return {"double": ds, "flight": flight[flight[:, 1] > flight[:, 0]]}

@@ -205,6 +205,8 @@ class Walker:
         reach allows in double support, never higher than either leg can reach (compass gait)."""
         nf = len(t)
         fi = lambda tt: np.clip(np.round(np.asarray(tt) * (nf - 1) / t[-1]).astype(int), 0, nf - 1)  # noqa: E731
+        if plan.timing.t_ds_s <= 0:
+            return self._running_height(plan, t, det, ymax, fi)
         mid = fi(plan.lift + 0.5 * (plan.strike - plan.lift))
         stance_leg = 1 - plan.leg
         y_mid = np.empty(plan.steps)
@@ -236,6 +238,32 @@ class Walker:
         # lower the curve smoothly wherever it would overreach (a plain clamp would kink it: ZMP spikes)
         over = np.maximum(y - ymax, 0.0)
         y = y - smooth_upper(over, max(1, int(round(0.05 * self.rate))))
+        return np.minimum(y, ymax)
+
+    def _running_height(self, plan, t, det, ymax, fi):
+        """Root height (F,) of a run: ballistic over each flight (apex g t_f^2 / 8 above take-off), lowest at
+        mid-stance where the stance knee gives, legs near straight at strike and take-off."""
+        tm = plan.timing
+        t_f = -tm.t_ds_s
+        contact = fi(np.concatenate([plan.lift, plan.strike]))
+        y_c = float(ymax[contact].min())
+        apex = y_c + 9.81 * t_f ** 2 / 8.0
+        nxt = np.concatenate([plan.lift[1:], [plan.t_end]])
+        flight_mid = 0.5 * (nxt[:-1] + plan.strike[:-1])
+        stance_mid = 0.5 * (plan.strike[:-2] + plan.lift[2:])
+        drop = y_c - (self.root[1] - (self.reach(LEFT, 0.0) - self.reach(LEFT, det.stance_knee_flexion)))
+        drop = max(drop, 0.03 * self.leg_length)
+        stand = self.root[1] - (self.reach(LEFT, 0.0) - self.reach(LEFT, det.stand_knee_flexion))
+        w = dt.ramp_weights(plan)
+        times = np.concatenate([[0.0], plan.lift, plan.strike, flight_mid, stance_mid, [plan.t_end]])
+        vals = np.concatenate([[min(stand, y_c)], np.full(2 * plan.steps, y_c), y_c + (apex - y_c) * w[1:],
+                               y_c - drop * w[1:-1], [min(stand, y_c)]])
+        order = np.argsort(times, kind="stable")
+        times, vals = times[order], vals[order]
+        keep = np.concatenate([[True], np.diff(times) > 1e-9])
+        y = kochanek_bartels(times[keep], vals[keep], t, end_tangent="zero")
+        over = np.maximum(y - ymax, 0.0)
+        y = y - smooth_upper(over, max(1, int(round(0.03 * self.rate))))
         return np.minimum(y, ymax)
 
     def _assemble(self, plan, t, rate, det, path, feet, pel):
