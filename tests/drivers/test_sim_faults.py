@@ -129,3 +129,39 @@ def test_bad_urls_say_what_is_wrong():
     import serial
     with pytest.raises(serial.SerialException, match="unknown servo model"):
         serial.serial_for_url("sim://dynamixel2?model=nope&ids=1")
+
+
+# --- whatever arrives on the wire, a simulated bus never raises: servos answer, ignore or report errors ----------
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from drivers.codec import dynamixel1 as d1  # noqa: E402
+from drivers.codec import feetech as ft  # noqa: E402
+
+BUSES = [("dynamixel2", "xl430-w250", dx), ("dynamixel1", "ax-12a", d1), ("feetech-sts", "sts3215", ft),
+         ("feetech-scs", "scs0009", ft)]
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.lists(st.binary(max_size=40), max_size=8))
+def test_random_bytes_never_crash_a_bus(chunks):
+    for protocol, model, _ in BUSES:
+        bus = SimBus(protocol, model, "1-3")
+        for c in chunks:
+            bus.write(c)
+        bus.read()
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.sampled_from(range(len(BUSES))), st.sampled_from([0, 1, 2, 3, 0xFE]), st.integers(0, 255),
+       st.binary(max_size=24))
+def test_any_well_framed_instruction_is_handled(k, dev_id, inst, params):
+    protocol, model, codec = BUSES[k]
+    bus = SimBus(protocol, model, "1-3")
+    bus.write(codec.encode_instruction(dev_id, inst, params))
+    frames, _, skipped = codec.split(bus.read())
+    assert skipped == 0
+    for f in frames:
+        if protocol == "dynamixel2" and f[4] == dx.BROADCAST_ID:
+            continue                                   # a fast-read reply: one packet for the whole group
+        assert codec.decode_status(f).id in (1, 2, 3)

@@ -1,6 +1,5 @@
 """The unmodified vendor SDKs (dynamixel_sdk, scservo_sdk) against both endpoints: sim:// URL and pseudo-terminal."""
 import math
-import time
 
 import dynamixel_sdk as dxl
 import pytest

@@ -1,0 +1,197 @@
+"""The physics behind a simulated servo's registers: motion, load, heat, alarms, and the Present registers.
+
+Mixed into :class:`~.servo.SimServo`, which owns the control-table memory; this part reads the decoded settings
+(profile, limits, mode) and advances the shaft over time. Position control follows a trapezoidal profile
+(Dynamixel Profile Velocity / Acceleration, Feetech Goal Speed / Acceleration) or a first-order response when no
+profile is set; velocity control ramps toward the goal speed. An external torque (N·m) slows motion against it along
+the torque-speed line, loads the motor, heats it, and past stall for a second trips the overload alarm.
+"""
+from __future__ import annotations
+
+import math
+import struct
+
+CONTROL_PERIOD = 1e-3      # s; real servos run their loop at ~1 kHz, so finer updates would show nothing new
+MAX_SUBSTEP = 2e-3         # s; integration step when a long time has passed
+FIRST_ORDER_TAU = 0.03     # s; time constant of the response with no motion profile (unverified, looks right)
+AMBIENT = 25.0             # degC
+THERMAL_TAU = 60.0         # s; winding-to-ambient time constant (unverified)
+THERMAL_RISE = 70.0        # degC above ambient at sustained stall torque (unverified; enough to trip 70-80 degC limits)
+OVERLOAD_TIME = 1.0        # s of load at or above stall torque before the overload alarm (X-series behaviour)
+
+# A at stall (unverified: datasheet figures, roughly); the rest assume 1.4 A.
+STALL_CURRENT = {"xm430-w350": 2.3, "xm540-w270": 4.4, "xl330-m288": 1.47, "sts3215": 2.7}
+
+
+
+class ServoPhysics:
+    """Motion, load, temperature and alarms of :class:`~.servo.SimServo` (which provides memory and geometry)."""
+
+    def _config(self) -> tuple:
+        """Settings the physics reads every step, decoded once per change of the control table."""
+        m, u = self.model, self.model.units
+        if self.family == "x":
+            pv, pa = self.get("Profile_Velocity"), self.get("Profile_Acceleration")
+        elif self.family == "ax":
+            pv, pa = self.get("Moving_Speed") & 0x3FF, 0
+        else:
+            pv, pa = abs(self.get("Goal_Velocity")), self.mem[self.a["Acceleration"]]
+        vprof = pv * u["velocity"] * self._ticks_per_rad if pv else math.inf
+        amax = pa * u["acceleration"] * self._ticks_per_rad if pa and "acceleration" in u else math.inf
+        uv = u["voltage"]
+        self._cfg = (vprof, amax, self.get(self.temp_limit_reg), self.get("Min_Voltage_Limit") * uv,
+                     self.get("Max_Voltage_Limit") * uv, m.no_load_speed / m.nominal_voltage * self._ticks_per_rad)
+        return self._cfg
+
+    def step(self, now: float | None = None, force: bool = False) -> None:
+        """Advance the servo to ``now`` (default: its clock) and refresh the Present registers."""
+        now = self.clock() if now is None else now
+        dt = now - self.last
+        if dt < CONTROL_PERIOD and not force:
+            return
+        self.last = now
+        if dt <= 0:
+            return
+        vprof, amax, temp_limit, vmin, vmax_lim, speed_per_volt = self._cfg or self._config()
+        volts = self.supply()
+        start = self.shaft
+        errbits = self.errbits
+        torque = self.mem[self._torque_addr]
+        if torque:
+            frac = self.external_torque / (self._stall_per_volt * max(volts, 1e-6))
+            vmax = speed_per_volt * max(volts, 0.0)
+            spin = self._spin_goal()
+            if spin is not None:
+                self._spin(dt, max(-vmax, min(vmax, spin)), amax, frac)
+            elif start != self.target or self.vel:
+                self._move(dt, min(vprof, vmax), amax, frac)
+            self.load = max(-2.0, min(2.0, -frac))
+            if frac >= 1.0 or frac <= -1.0:
+                self._overload_for += dt
+                if self._overload_for >= OVERLOAD_TIME:
+                    self._alarms |= errbits["overload"]
+            else:
+                self._overload_for = 0.0
+        else:
+            if self.hand is not None:
+                self.shaft = self.hand * self._ticks_per_rad + self.model.center
+            self.vel = (self.shaft - start) / dt
+            self.load = 0.0
+        if self._clamped:
+            if self._wheel():
+                self.shaft %= self.model.max_tick + 1
+            else:
+                self.shaft = min(max(self.shaft, 0.0), float(self.model.max_tick))
+        target_temp = AMBIENT + THERMAL_RISE * self.load * self.load
+        if abs(target_temp - self.temperature) > 1e-3:
+            self.temperature += (target_temp - self.temperature) * (1.0 - math.exp(-dt / THERMAL_TAU))
+        if self.temperature >= temp_limit:
+            self._alarms |= errbits["overheat"]
+        if not vmin <= volts <= vmax_lim:
+            self._alarms |= errbits["voltage"]
+        elif self.family != "x":
+            self._alarms &= ~errbits["voltage"]     # AX/Feetech report the voltage condition while it lasts
+        if torque and self._alarms & self._shutdown_mask():
+            self.mem[self._torque_addr] = 0
+            self.vel = 0.0
+        self._present(volts)
+
+    def _wheel(self) -> bool:
+        """Velocity control: X Operating Mode 1, Feetech mode 1, AX/SCS with both angle limits 0 (wheel mode)."""
+        _, _, lo, hi, mode = self._geo or self._geometry()
+        if self.family in ("x", "sts"):
+            return mode == 1
+        return lo == 0 and hi == 0
+
+    def _spin_goal(self) -> float | None:
+        """The commanded shaft speed in ticks/s while in velocity control, else None."""
+        if not self._wheel():
+            return None
+        if self.family == "x":
+            raw = self.get("Goal_Velocity")
+        elif self.family == "ax":
+            raw = self.get("Moving_Speed")
+        else:
+            raw = self.get("Goal_Velocity")
+        return raw * self._vel_unit * (self._geo or self._geometry())[0]
+
+    def _spin(self, dt: float, goal: float, amax: float, frac: float) -> None:
+        """Velocity control over ``dt`` s: the speed ramps toward ``goal`` (ticks/s) at ``amax``, slowed by load."""
+        if goal and frac * goal < 0:
+            goal *= max(0.0, 1.0 - abs(frac))
+        v0 = self.vel
+        if amax == math.inf:
+            self.shaft += goal * dt
+            self.vel = goal
+            return
+        ramp = min(dt, abs(goal - v0) / amax)          # exact: ramp at amax, then cruise
+        a = math.copysign(amax, goal - v0)
+        self.shaft += v0 * ramp + 0.5 * a * ramp * ramp + goal * (dt - ramp) if ramp < dt else \
+            v0 * dt + 0.5 * a * dt * dt
+        self.vel = goal if ramp < dt else v0 + a * dt
+
+    def _move(self, dt: float, vmax: float, amax: float, frac: float) -> None:
+        """Integrate position control over ``dt`` s: trapezoid (finite ``amax``) or first order; ``frac`` is the
+        external torque as a fraction of stall, which slows motion against it along the torque-speed line."""
+        n = max(1, min(5000, math.ceil(dt / MAX_SUBSTEP)))
+        h = dt / n
+        target, x, vel = self.target, self.shaft, self.vel
+        drag = max(0.0, 1.0 - abs(frac))
+        for _ in range(n):
+            err = target - x
+            if amax == math.inf:
+                v = max(-vmax, min(vmax, err / FIRST_ORDER_TAU))
+            else:
+                vd = math.copysign(min(vmax, math.sqrt(2.0 * amax * abs(err))), err)
+                v = vel + max(-amax * h, min(amax * h, vd - vel))
+            if v and frac * v < 0:
+                v *= drag
+            vel = v
+            nxt = x + v * h
+            if (target - nxt) * err <= 0:      # would pass the goal: arrive instead
+                nxt, vel = target, 0.0
+            x = nxt
+            if vel == 0.0 and x == target:
+                break
+        self.shaft, self.vel = x, vel
+
+    def _present(self, volts: float | None = None) -> None:
+        """Write the Present registers from the physical state."""
+        u = self.model.units
+        volts = self.supply() if volts is None else volts
+        direction = (self._geo or self._geometry())[0]
+        pos = round(self.present_ticks())
+        vel = round(self.vel * direction / self._vel_unit)
+        temp = max(0, min(255, round(self.temperature)))
+        volt_units = max(0, min(255, round(volts / u["voltage"])))
+        moving = 1 if abs(self.vel) > 0.5 else 0
+        if self.family == "x":   # the hot path: X-series addresses are fixed across the family (models.X_SERIES)
+            mem = self.mem
+            struct.pack_into("<i", mem, 132, pos)
+            struct.pack_into("<i", mem, 128, vel)
+            if self._current_unit:
+                cur = round(self.load * self._stall_current / self._current_unit)
+                struct.pack_into("<h", mem, 126, max(-32768, min(32767, cur)))
+            else:
+                struct.pack_into("<h", mem, 126, max(-1000, min(1000, round(self.load / u["load"]))))
+            struct.pack_into("<H", mem, 144, volt_units)
+            mem[146] = temp
+            mem[122] = moving
+            mem[70] = self._alarms
+            mem[69] = 1 if self.pending else 0
+            return
+        put = self._put
+        load = max(-1000, min(1000, round(self.load / u["load"])))
+        put("Present_Position", max(0, pos))
+        put("Present_Speed" if self.family == "ax" else "Present_Velocity", vel)
+        put("Present_Load", load)
+        if "Present_Current" in self.a:
+            put("Present_Current", round(abs(self.load) * self._stall_current / self._current_unit))
+        put("Present_Voltage", volt_units)
+        put("Present_Temperature", temp)
+        put("Moving", moving)
+        if "Status" in self.a:
+            put("Status", self._alarms)
+        if "Registered" in self.a:
+            put("Registered", 1 if self.pending else 0)
+
