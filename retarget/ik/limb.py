@@ -39,6 +39,7 @@ class SolveInfo:
     angles       (N, 3, 3) joint angles, rad: root and end in their Euler orders, middle as (hinge, 0, 0)
     error        distance (m) between the solved end-joint position and the requested target
     orientation_error  angle (rad) between the solved and the requested end orientation (0 without one)
+    actuators    (N, A) servo angles, rad, in the order of :attr:`ServoLimb.actuator_names` (servo limbs only)
     """
 
     reached: np.ndarray
@@ -48,6 +49,7 @@ class SolveInfo:
     angles: np.ndarray
     error: np.ndarray
     orientation_error: np.ndarray
+    actuators: np.ndarray | None = None
 
     @property
     def infeasible(self):
@@ -59,7 +61,8 @@ class SolveInfo:
         return np.asarray(self.reached) & np.asarray(self.limits_ok)
 
     def squeeze(self) -> "SolveInfo":
-        return SolveInfo(*(getattr(self, f)[0] for f in self.__dataclass_fields__))
+        return SolveInfo(*(None if getattr(self, f) is None else getattr(self, f)[0]
+                           for f in self.__dataclass_fields__))
 
 
 def _as_matrices(o, n: int, what: str) -> np.ndarray:
@@ -88,6 +91,10 @@ def _rotation_between(a, b):
         axis /= np.linalg.norm(axis)
         r[opposite] = 2.0 * np.outer(axis, axis) - np.eye(3)
     return r
+
+
+class _Problem:
+    """The state of one batched solve between its set-up and its swivel choice."""
 
 
 class Limb:
@@ -178,8 +185,17 @@ class Limb:
         """
         t = np.asarray(targets, float)
         single = t.ndim == 1
-        g = t.reshape(-1, 3)
+        pb = self._problem(t.reshape(-1, 3), orientations, aim, axis, reference, base)
+        psi, feasible = self._choose(pb, swivel if pb.pref is None else pb.pref)
+        q, info = self._finish(pb, psi, feasible)
+        if single:
+            return q[0], info.squeeze()
+        return q, info
+
+    def _problem(self, g, orientations, aim, axis, reference, base) -> "_Problem":
+        """Everything up to the swivel choice: targets in the base frame, hinge angle, swivel families."""
         n = g.shape[0]
+        pb = _Problem()
         rot = None
         if base is not None:
             rot, origin = self._to_base(base, n)
@@ -211,15 +227,23 @@ class Limb:
             rht = np.swapaxes(rh, -1, -2)
             fam2 = [rht @ np.swapaxes(x, -1, -2) @ goal for x in (a, b, c)]
             joints.append((self.end_limits, *fam2))
-        pref = swivel
+        pb.pref = None
         if reference is not None:
             e = np.asarray(reference, float).reshape(-1, 3)
             e = np.broadcast_to(e, (n, 3)) if e.shape[0] == 1 else e
             if rot is not None:
                 e = np.einsum("nij,nj->ni", np.swapaxes(rot, -1, -2), e - origin)
-            pref = self.swivel_of(e, gc, nd, u, v)
-        psi, feasible = choose_swivel(joints, n, pref)
-        r1 = at(a, b, c, psi)
+            pb.pref = self.swivel_of(e, gc, nd, u, v)
+        pb.__dict__.update(n=n, g=g, goal=goal, oriented=orientations is not None, nd=nd, dc=dc, dist=dist,
+                           theta=theta, abc=(a, b, c), rh=rh, joints=joints)
+        return pb
+
+    def _choose(self, pb, preferred):
+        return choose_swivel(pb.joints, pb.n, preferred)
+
+    def _finish(self, pb, psi, feasible):
+        n, ch, rh, theta, goal = pb.n, self.chain, pb.rh, pb.theta, pb.goal
+        r1 = at(*pb.abc, psi)
         r2 = np.swapaxes(r1 @ rh, -1, -2) @ goal if goal is not None else np.broadcast_to(self.end_zero, (n, 3, 3))
         ang1, v1 = self.root_limits.best_angles(r1)
         ang2, v2 = self.end_limits.best_angles(r2)
@@ -231,19 +255,17 @@ class Limb:
         q = matrix_to_quat(np.stack([r1, rh, r2], axis=1))
         angles = np.stack([ang1, np.stack([theta, np.zeros(n), np.zeros(n)], -1), ang2], axis=1)
         end = np.einsum("nij,nj->ni", r1, ch.end_rest(theta))
-        err = np.linalg.norm(end - g, axis=1)
-        if goal is not None and orientations is not None:
+        err = np.linalg.norm(end - pb.g, axis=1)
+        if goal is not None and pb.oriented:
             rel = np.swapaxes(goal, -1, -2) @ (r1 @ rh @ r2)
             # atan2 of (2 sin, 2 cos) keeps precision near 0 where arccos of the trace loses half the digits
             skew = np.stack([rel[:, 2, 1] - rel[:, 1, 2], rel[:, 0, 2] - rel[:, 2, 0], rel[:, 1, 0] - rel[:, 0, 1]], 1)
             ori = np.arctan2(np.linalg.norm(skew, axis=1), np.trace(rel, axis1=1, axis2=2) - 1.0)
         else:
             ori = np.zeros(n)
+        dist, dc = pb.dist, pb.dc
         reached = (dist >= ch.reach_min - 1e-12) & (dist <= ch.reach_max + 1e-12)
-        info = SolveInfo(reached, np.abs(dist - dc), limits_ok, psi, angles, err, ori)
-        if single:
-            return q[0], info.squeeze()
-        return q, info
+        return q, SolveInfo(reached, np.abs(dist - dc), limits_ok, psi, angles, err, ori)
 
     def swivel_of(self, elbow, gc, nd=None, u=None, v=None):
         """Swivel angles (N,) that put the middle joint nearest ``elbow`` (N, 3) for end positions ``gc`` (N, 3),
