@@ -125,20 +125,23 @@ def sdk_port_class(base: type) -> type:
 
 def default_latency_ms(port: str) -> float:
     """Reply allowance per transaction: simulators and ptys answer in well under a millisecond, USB adapters don't."""
-    if "://" in port or port.startswith("/dev/pts/"):
+    if "://" in port:
         return 2.0
+    if port.startswith("/dev/pts/"):  # a simulator in another thread or process: allow for it being scheduled late
+        return 10.0
     return 16.0
 
 
 # ---- values <-> bytes (batch) -------------------------------------------------------------------------------------
 
+_VIEW = {(1, "little"): "u1", (2, "little"): "<u2", (4, "little"): "<u4", (1, "big"): "u1", (2, "big"): ">u2",
+         (4, "big"): ">u4"}
+
+
 def decode(raw: np.ndarray, size: int, signed: tuple[str, int] | None, byteorder: str) -> np.ndarray:
     """(..., size) uint8 register bytes -> (...,) int64 values."""
-    raw = np.asarray(raw, dtype=np.int64)
-    shifts = 8 * np.arange(size)
-    if byteorder == "big":
-        shifts = shifts[::-1]
-    v = (raw << shifts).sum(-1)
+    raw = np.ascontiguousarray(raw, dtype=np.uint8)
+    v = raw.view(_VIEW[size, byteorder])[..., 0].astype(np.int64)
     if signed:
         kind, bits = signed
         if kind == "twos":
@@ -163,16 +166,14 @@ def encode(values, size: int, signed: tuple[str, int] | None, byteorder: str, wh
                                                                                             (1 << bits) - 1)
     else:
         lo, hi = 0, (1 << (8 * size)) - 1
-    bad = (v < lo) | (v > hi)
-    if bad.any():
-        raise BusError(f"{what}: value {int(v[bad][0])} is outside {lo}..{hi}")
-    if signed and signed[0] == "sign":
+    vmin, vmax = v.min(), v.max()
+    if vmin < lo or vmax > hi:
+        bad = v[(v < lo) | (v > hi)]
+        raise BusError(f"{what}: value {int(bad[0])} is outside {lo}..{hi}")
+    if signed and signed[0] == "sign" and vmin < 0:
         v = np.where(v < 0, (-v) | (1 << signed[1]), v)
     v = v & ((1 << (8 * size)) - 1)
-    shifts = 8 * np.arange(size)
-    if byteorder == "big":
-        shifts = shifts[::-1]
-    return ((v[:, None] >> shifts) & 0xFF).astype(np.uint8)
+    return v.astype(_VIEW[size, byteorder]).view(np.uint8).reshape(-1, size)
 
 
 # ---- the interface ---------------------------------------------------------------------------------------------

@@ -9,44 +9,44 @@ import numpy as np
 from .bus import Reg, ServoError, decode
 from .sdkbus import SdkBus
 
-HEADER2 = np.array([0xFF, 0xFF, 0xFD, 0x00], np.uint8)
-
-
-def _crc_table() -> np.ndarray:
-    t = np.zeros(256, np.uint32)
+def _crc_table() -> list[int]:
+    t = []
     for i in range(256):
         c = i << 8
         for _ in range(8):
             c = ((c << 1) ^ 0x8005) if c & 0x8000 else c << 1
-        t[i] = c & 0xFFFF
+        t.append(c & 0xFFFF)
     return t
 
 
 _CRC_TABLE = _crc_table()
-_CRC_MATRICES: dict[int, np.ndarray] = {}
+_CRC_BY_POSITION: dict[int, np.ndarray] = {}
+
+
+def _position_tables(length: int) -> np.ndarray:
+    """(length, 256) uint16: the CRC of a message that is all zeros except byte value v at position j."""
+    t = _CRC_BY_POSITION.get(length)
+    if t is None:
+        t = np.zeros((length, 256), np.uint16)
+        col = list(range(256))  # CRC of the one-byte messages [v] (init 0): the byte goes through the table once
+        col = [_CRC_TABLE[v] for v in col]
+        t[length - 1] = col
+        for j in range(length - 2, -1, -1):  # one more zero byte after it: one more table step
+            col = [((c << 8) ^ _CRC_TABLE[(c >> 8) & 0xFF]) & 0xFFFF for c in col]
+            t[j] = col
+        _CRC_BY_POSITION[length] = t
+    return t
 
 
 def crc16_rows(rows: np.ndarray) -> np.ndarray:
     """ROBOTIS CRC-16 (poly 0x8005, init 0, no reflection) of each row of an (N, L) uint8 array, all at once.
 
-    With init 0 and no final xor the CRC is linear over GF(2), so it is one (N, 8L) x (8L, 16) bit product with a
-    matrix built once per length from the CRCs of single-bit messages.
+    With init 0 and no final xor the CRC is linear over GF(2): the CRC of a row is the xor of the CRCs of its bytes
+    each alone in its place, looked up in a table built once per length.
     """
     n, length = rows.shape
-    m = _CRC_MATRICES.get(length)
-    if m is None:
-        m = np.zeros((8 * length, 16), np.uint8)
-        for bit in range(8 * length):
-            msg = np.zeros(length, np.uint8)
-            msg[bit // 8] = 0x80 >> (bit % 8)
-            c = 0
-            for b in msg.tolist():
-                c = ((c << 8) ^ int(_CRC_TABLE[((c >> 8) ^ b) & 0xFF])) & 0xFFFF
-            m[bit] = [(c >> (15 - k)) & 1 for k in range(16)]
-        _CRC_MATRICES[length] = m = m.astype(np.int32)
-    bits = np.unpackbits(rows, axis=1).astype(np.int32) @ m & 1
-    return (np.packbits(bits.astype(np.uint8), axis=1).astype(np.uint16) @ np.array([256, 1], np.uint16)).astype(
-        np.uint16)
+    t = _position_tables(length)
+    return np.bitwise_xor.reduce(t[np.arange(length), rows], axis=1)
 
 
 # Protocol 2.0 status error numbers (low 7 bits of the error byte); bit 7 is the hardware alert.
@@ -66,6 +66,8 @@ class Dynamixel2Bus(SdkBus):
     sdk = dxl
     pkt_id, pkt_error, pkt_data = 4, 8, 9
 
+    _heads: dict = {}
+
     def packet_handler(self):
         return dxl.PacketHandler(2.0)
 
@@ -80,10 +82,16 @@ class Dynamixel2Bus(SdkBus):
         if len(buf) != n * length:
             return None
         a = np.frombuffer(buf, np.uint8).reshape(n, length)
-        if not (np.array_equal(a[:, :4], np.broadcast_to(HEADER2, (n, 4))) and np.array_equal(a[:, 4], ids)
-                and (a[:, 5] == size + 4).all() and not a[:, 6].any() and (a[:, 7] == 0x55).all()):
+        key = (tuple(ids), size)
+        head = self._heads.get(key)
+        if head is None:  # FF FF FD 00 | ID | LEN_L LEN_H | 0x55, the same for every cycle of this group
+            head = np.zeros((n, 8), np.uint8)
+            head[:, :4] = (0xFF, 0xFF, 0xFD, 0x00)
+            head[:, 4], head[:, 5], head[:, 7] = ids, size + 4, 0x55
+            self._heads = {key: head}
+        if not np.array_equal(a[:, :8], head):
             return None
-        crc = a[:, -2].astype(np.uint16) | (a[:, -1].astype(np.uint16) << 8)
+        crc = a[:, -2:].copy().view("<u2")[:, 0]
         if not np.array_equal(crc16_rows(a[:, :-2]), crc):
             return None
         self.row_status(ids, a[:, 8], "sync read")
@@ -91,6 +99,29 @@ class Dynamixel2Bus(SdkBus):
 
     def sync_read_tx(self, ids, addr, size) -> int:
         return self.ph.syncReadTx(self.h, addr, size, list(ids), len(ids), False)
+
+    def sync_write_bytes(self, ids, addr, data):
+        """Sync Write (0x83). The packet is framed here with the table CRC (the SDK's per-byte Python CRC is most of
+        a 20-servo cycle's driver time); one that would need byte stuffing goes through the SDK as it is."""
+        n, size = data.shape
+        plen = 4 + n * (1 + size)
+        if 10 + plen > 250:  # over the SDK's TXPACKET_MAX_LEN: let it refuse with its own code
+            return super().sync_write_bytes(ids, addr, data)
+        pkt = np.empty(10 + plen, np.uint8)
+        pkt[:8] = (0xFF, 0xFF, 0xFD, 0x00, 0xFE, (plen + 3) & 0xFF, (plen + 3) >> 8, 0x83)
+        pkt[8:12] = (addr & 0xFF, addr >> 8, size & 0xFF, size >> 8)
+        body = pkt[12:12 + n * (1 + size)].reshape(n, 1 + size)
+        body[:, 0] = ids
+        body[:, 1:] = data
+        raw = pkt[:-2].tobytes()
+        if b"\xff\xff\xfd" in raw[3:]:
+            return super().sync_write_bytes(ids, addr, data)
+        pkt[-2:] = crc16_rows(pkt[None, :-2]).astype("<u2").view(np.uint8)
+        with self._txn():
+            self.h.clearPort()
+            written = self.h.writePort(pkt.tobytes())
+        if written != len(pkt):
+            raise self.comm_fail(dxl.COMM_TX_FAIL, ids[0], f"sync write of {self.name_at(addr)}")
 
     def status(self, id, error, what, write_addr=None):
         if error & 0x80:  # the servo latched a hardware error (Hardware_Error_Status says which); torque drops

@@ -1,0 +1,216 @@
+"""Bus cycle time: one sync read of Present_Position plus one sync write of Goal_Position, for 6, 12 and 20 servos.
+
+Dynamixel 2.0 (XL430) and Feetech STS (STS3215) at 1 Mbaud with return delay 0, over the in-process ``sim://`` URL
+and over a pseudo-terminal served by a simulator in another process, with the simulator's wire timing on and off.
+Beside each: the wire limit from the packet sizes (10 bits a byte) and, as the baseline measured in the same run,
+the vendor SDK's own GroupSyncRead/GroupSyncWrite on the same endpoint.
+
+Goals: with wire timing, >= 90 % of the wire-limited rate; without it, <= 0.3 ms of software per cycle at 20 servos.
+Without wire timing a cycle is all software; in-process, the simulator's share is timed separately so the driver's
+own overhead can be read off.
+Run: .venv/bin/python benchmarks/bus.py [--quick]
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import machine  # noqa: E402
+
+from drivers.bus import NoReply, open_bus  # noqa: E402
+from drivers.sim import SimBus, forget, register  # noqa: E402
+
+BAUD = 1_000_000
+SETUPS = {"dynamixel2": ("xl430-w250", "Return_Delay_Time"), "feetech-sts": ("sts3215", "Return_Delay_Time")}
+
+
+def wire_bytes(protocol: str, n: int) -> int:
+    """Bytes on the wire for one read+write cycle (4-byte X / 2-byte STS positions), from the packet layouts."""
+    if protocol == "dynamixel2":
+        return (14 + n) + 15 * n + (14 + 5 * n)      # sync read, N status packets, sync write
+    return (8 + n) + 8 * n + (8 + 3 * n)              # Feetech: sync read, N replies, sync write
+
+
+def wire_limit_hz(protocol: str, n: int, baud: int = BAUD, return_delay_s: float = 0.0) -> float:
+    return 1.0 / (wire_bytes(protocol, n) * 10.0 / baud + n * return_delay_s)
+
+
+def quiet(sim: SimBus) -> None:
+    for s in sim.servos:
+        s.set("Return_Delay_Time", 0)
+
+
+SERVER = r"""
+import sys
+from drivers.sim import SimBus, PtyEndpoint
+proto, model, n, timing = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4] == "1"
+sim = SimBus(proto, model, range(1, n + 1), wire_timing=timing)
+for s in sim.servos:
+    s.set("Return_Delay_Time", 0)
+ep = PtyEndpoint(sim).start()
+print(ep.path, flush=True)
+sys.stdin.read()
+ep.stop()
+"""
+
+
+class PtyServer:
+    """The simulator in its own process, so its work does not share our interpreter lock."""
+
+    def __init__(self, protocol, model, n, timing):
+        self.p = subprocess.Popen([sys.executable, "-c", SERVER, protocol, model, str(n), "1" if timing else "0"],
+                                  stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT,
+                                  env=dict(os.environ, PYTHONPATH=str(ROOT)))
+        self.path = self.p.stdout.readline().strip()
+
+    def close(self):
+        self.p.stdin.close()
+        self.p.wait(timeout=10)
+
+
+def driver_cycle(bus, ids, goals):
+    def cycle():
+        bus.sync_read(ids, "Present_Position")
+        bus.sync_write(ids, "Goal_Position", goals)
+    return cycle
+
+
+def sdk_cycle(bus, ids, goals):
+    """The baseline: the vendor SDK's group classes on the same open port (what most user code does)."""
+    sdk, h, ph = bus.sdk, bus.h, bus.ph
+    reg_r, reg_w = bus.family.table["Present_Position"], bus.family.table["Goal_Position"]
+    gr = sdk.GroupSyncRead(h, ph, reg_r.addr, reg_r.size)
+    gw = sdk.GroupSyncWrite(h, ph, reg_w.addr, reg_w.size)
+    for i in ids:
+        gr.addParam(i)
+        gw.addParam(i, list(int(goals[0]).to_bytes(reg_w.size, "little")))
+
+    def cycle():
+        with bus.lock:
+            bus.before_transaction()
+            if gr.txRxPacket() != sdk.COMM_SUCCESS:
+                h.is_using = False
+                raise NoReply("SDK sync read failed", [])
+            [gr.getData(i, reg_r.addr, reg_r.size) for i in ids]
+            if gw.txPacket() != sdk.COMM_SUCCESS:
+                h.is_using = False
+                raise NoReply("SDK sync write failed", [])
+            h.is_using = False
+    return cycle
+
+
+def timed(cycle, seconds: float, min_cycles: int = 50) -> dict:
+    """Cycle statistics; a cycle that lost replies (a loaded machine can stall the simulator's process past the
+    reply deadline) is counted in ``errors`` and its time kept, because a control loop pays for it too."""
+    for _ in range(10):
+        try:
+            cycle()
+        except NoReply:
+            pass
+    times, errors = [], 0
+    t_end = time.perf_counter() + seconds
+    while time.perf_counter() < t_end or len(times) < min_cycles:
+        t = time.perf_counter()
+        try:
+            cycle()
+        except NoReply:
+            errors += 1
+        times.append(time.perf_counter() - t)
+    a = np.array(times)
+    return {"cycles": len(a), "errors": errors, "mean_us": round(float(a.mean()) * 1e6, 1), "p50_us": round(float(np.median(a)) * 1e6, 1),
+            "p99_us": round(float(np.percentile(a, 99)) * 1e6, 1), "rate_hz": round(1.0 / float(a.mean()), 1)}
+
+
+def sim_share(sim: SimBus, cycle, cycles: int = 300) -> float:
+    """Mean seconds per cycle spent inside the in-process simulator (its write/read/step), timed by wrapping it."""
+    spent = [0.0]
+    originals = {}
+    for name in ("write", "read", "in_waiting", "reset_input", "step"):
+        f = getattr(sim, name)
+        originals[name] = f
+
+        def wrap(*a, _f=f, **k):
+            t = time.perf_counter()
+            try:
+                return _f(*a, **k)
+            finally:
+                spent[0] += time.perf_counter() - t
+        setattr(sim, name, wrap)
+    try:
+        for _ in range(cycles):
+            cycle()
+    finally:
+        for name in originals:
+            delattr(sim, name)
+    return spent[0] / cycles
+
+
+def run_one(protocol, transport, n, timing, seconds):
+    model, _ = SETUPS[protocol]
+    ids = list(range(1, n + 1))
+    goals = np.full(n, 2048)
+    server = sim = None
+    if transport == "in-process":
+        url = f"sim://{protocol}?model={model}&ids=1-{n}&name=bench"
+        forget(url)
+        sim = register(url, SimBus(protocol, model, ids, wire_timing=timing))
+        quiet(sim)
+        port = url
+    else:
+        server = PtyServer(protocol, model, n, timing)
+        port = server.path
+    bus = open_bus(port, protocol, BAUD)
+    try:
+        limit = wire_limit_hz(protocol, n)
+        row = {"protocol": protocol, "transport": transport, "servos": n, "wire_timing": timing,
+               "wire_bytes_per_cycle": wire_bytes(protocol, n), "wire_limit_hz": round(limit, 1)}
+        row["driver"] = timed(driver_cycle(bus, ids, goals), seconds)
+        row["baseline_sdk_groups"] = timed(sdk_cycle(bus, ids, goals), seconds / 2)
+        if timing:
+            row["fraction_of_wire_limit"] = round(row["driver"]["rate_hz"] / limit, 3)
+        else:
+            row["software_ms_per_cycle"] = round(row["driver"]["mean_us"] / 1e3, 3)
+            if sim is not None:
+                share = sim_share(sim, driver_cycle(bus, ids, goals))
+                row["simulator_ms_per_cycle"] = round(share * 1e3, 3)
+                row["driver_ms_per_cycle"] = round(row["driver"]["mean_us"] / 1e3 - share * 1e3, 3)
+        return row
+    finally:
+        bus.close()
+        if server:
+            server.close()
+        if sim is not None:
+            forget(port)
+
+
+def main():
+    quick = "--quick" in sys.argv
+    seconds = 0.3 if quick else 1.0
+    rows = []
+    for protocol in SETUPS:
+        for transport in ("in-process", "pty"):
+            for timing in (False, True):
+                for n in (6, 12, 20):
+                    rows.append(run_one(protocol, transport, n, timing, seconds))
+    goals = {}
+    for r in rows:
+        key = f"{r['protocol']} {r['transport']} N={r['servos']}"
+        if r["wire_timing"]:
+            goals.setdefault("wire_timing_>=90%_of_limit", {})[key] = r["fraction_of_wire_limit"] >= 0.9
+        elif r["servos"] == 20:
+            goals.setdefault("no_wire_timing_<=0.3ms_software_at_20", {})[key] = r["software_ms_per_cycle"] <= 0.3
+    print(json.dumps({"benchmark": "bus", "baud": BAUD, "return_delay_s": 0.0, "cycle": "sync read Present_Position "
+                      "+ sync write Goal_Position", "results": rows, "goals_met": goals, "machine": machine()}, indent=1))
+
+
+if __name__ == "__main__":
+    main()
