@@ -1,4 +1,5 @@
-"""retarget package."""
+"""The motion: IKAN-style inverse kinematics, gait, retargeting and the realtime loop (imports rig and drivers)."""
 from .errors import RetargetError
+from .ik import Limb, ServoLimb, SolveInfo
 
-__all__ = ["RetargetError"]
+__all__ = ["Limb", "RetargetError", "ServoLimb", "SolveInfo"]
