@@ -59,3 +59,29 @@ def joint_ranges(clip: Clip, joints=("l_hip", "l_knee", "l_talocrural", "humanoi
         out[j] = {ax: (float(a[:, order.index(ax.upper())].min()), float(a[:, order.index(ax.upper())].max()))
                   for ax in "xyz"}
     return out
+
+
+def walk_summary(result, foot_width: float | None = None, min_zmp_margin: float | None = None) -> dict:
+    """The gait summary the CLI prints: timing, the stance foot's worst slip and the worst ZMP margin (m).
+
+    ``foot_width`` (m) of the soles for the support polygon; default 0.4 of the foot's length."""
+    from .balance import zmp_margin
+
+    sk = result.clip.skeleton
+    states = {0: result.curves["l_state"], 1: result.curves["r_state"]}
+    rest = sk.site_positions()
+    ground = float(rest[:, 1].min())
+    if min_zmp_margin is None:
+        names = [s.name for s in sk.sites]
+        length = float(rest[names.index("l_toe_tip"), 2] - rest[names.index("l_heel"), 2])
+        width = 0.4 * length if foot_width is None else foot_width
+        min_zmp_margin = zmp_margin(result.clip, width, ground)["min_margin"]
+    tm = result.timing
+    return {"cadence_spm": round(tm.cadence_spm, 3), "step_length_m": round(tm.step_length_m, 4),
+            "speed_mps": round(tm.speed_mps, 4), "t_cycle_s": round(tm.t_cycle_s, 4), "t_ds_s": round(tm.t_ds_s, 4),
+            "double_support_fraction": round(tm.double_support_fraction, 4),
+            "stance_fraction": round(tm.stance_fraction, 4),
+            "max_stance_foot_slip_m": float(foot_slip(result.clip, states)),
+            "min_zmp_margin_m": round(float(min_zmp_margin), 5),
+            "min_swing_clearance_m": round(swing_clearance(result.clip, states, ground), 5),
+            "frames": result.clip.frames, "rate_hz": result.clip.rate}

@@ -142,6 +142,17 @@ class Walker:
                              det.apex_fraction * self.leg_length * (0.4 + 0.6 * w), det.apex_at)
         dist, height = ankle_track(plan, leg, ph, foot, pitch, swings, det.velocity_ramp)
         ankle, rot = self._place_foot(path, ph, foot, dist, height, pitch)
+        # a swinging foot pitched toe-up just before the strike (or toe-down after lift-off) must not dip into the
+        # floor between frames: raise the ankle, smoothly, by any shortfall of its lowest point
+        sw = ph.state == SWING
+        heel = ankle + np.einsum("fij,j->fi", rot, foot.heel - foot.ankle)
+        ball = ankle + np.einsum("fij,j->fi", rot, foot.ball - foot.ankle)
+        low = np.minimum(heel[:, 1], ball[:, 1]) - self.ground
+        short = np.where(sw, np.maximum(-low, 0.0), 0.0)
+        if short.any():
+            lift = smooth_upper(short, max(1, int(round(0.02 * self.rate))))
+            ankle[:, 1] += np.where(sw, lift, 0.0)
+            height = height + np.where(sw, lift, 0.0)
         return {"phase": ph, "pitch": pitch, "distance": dist, "height": height, "ankle": ankle, "rot": rot,
                 "swings": swings}
 
