@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import collections
 import threading
+import time
 from dataclasses import dataclass
 from typing import Callable, Iterable, Iterator
 
@@ -71,13 +72,16 @@ class FrameBox:
             return self._q.pop() if self._q else None
 
 
-def demo_motion(skeleton, rate: float = 30.0, seconds: float | None = None) -> Iterator[LiveFrame]:
+def demo_motion(skeleton, rate: float = 30.0, seconds: float | None = None,
+                realtime: bool = False) -> Iterator[LiveFrame]:
     """A generated motion for any H-Anim skeleton: walking in place with swinging arms and an elbow that curls
-    (so the biceps bulges). Joints the skeleton lacks are skipped. Endless unless ``seconds`` is given."""
+    (so the biceps bulges). Joints the skeleton lacks are skipped. Endless unless ``seconds`` is given.
+    ``realtime`` stamps each frame with the wall clock instead of k / rate, like a live loop would."""
     names = set(skeleton.names)
     k = 0
+    start = time.perf_counter()
     while seconds is None or k < seconds * rate:
-        t = k / rate
+        t = time.perf_counter() - start if realtime else k / rate
         ph = 2 * np.pi * t / 1.2
         e = np.zeros((len(skeleton), 3))
 

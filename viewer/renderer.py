@@ -69,10 +69,11 @@ class FrameState:
 
 
 class Renderer:
-    """Draws one skin at ``size`` = (w, h) pixels; ``method`` "lbs" or "dqs"; ``samples`` MSAA samples."""
+    """Draws one skin at ``size`` = (w, h) pixels; ``method`` "lbs" or "dqs"; ``samples`` MSAA samples;
+    ``cull`` drops back faces (only for closed meshes wound outward, such as the default skin)."""
 
     def __init__(self, skin, size=(640, 480), method: str = "lbs", ctx: moderngl.Context | None = None,
-                 samples: int = 4, color=SKIN_COLOR):
+                 samples: int = 4, color=SKIN_COLOR, cull: bool = False):
         if skin.skeleton is not None and len(skin.skeleton) > MAX_BONES:
             raise ViewerError(f"skin has {len(skin.skeleton)} bones; the shader holds at most {MAX_BONES}")
         if method not in ("lbs", "dqs"):
@@ -113,6 +114,7 @@ class Renderer:
         self._fbo = None
         self._resolve = None
         self.samples = samples
+        self.cull = cull
 
     # --- targets ---------------------------------------------------------------------------------------------
     def _targets(self):
@@ -147,6 +149,12 @@ class Renderer:
             self.vbo_off.write(np.zeros((self.n_vertices, 3), "f4").tobytes())
         self.bones.bind_to_uniform_block(1)
         self.dquats.bind_to_uniform_block(2)
+
+    def set_vertices(self, positions, normals) -> None:
+        """Replace the rest mesh (V, 3) and normals on the GPU: for drawing a mesh already skinned on the CPU
+        (with identity bone matrices) or after editing the skin."""
+        self.vbo_pos.write(np.asarray(positions, "f4").tobytes())
+        self.vbo_nrm.write(np.asarray(normals, "f4").tobytes())
 
     def skin_on_gpu(self, matrices, offsets=None) -> tuple[np.ndarray, np.ndarray]:
         """Skinned positions and normals (V, 3) computed by the vertex shader and read back (transform feedback)."""
@@ -195,7 +203,10 @@ class Renderer:
             self.skin_vao.render(moderngl.TRIANGLES)
         ctx.depth_func = "<"
         p["u_pass"].value = 0
+        # the skins are closed and wound outward: culling the back halves the fragments to shade
+        ctx.enable(moderngl.CULL_FACE) if self.cull else None
         self.skin_vao.render(moderngl.TRIANGLES)
+        ctx.disable(moderngl.CULL_FACE)
         for layer in sorted(state.overlays, key=lambda lay: lay.on_top):
             self._draw_lines(layer, vp)
         ctx.disable(moderngl.BLEND)

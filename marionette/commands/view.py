@@ -105,7 +105,7 @@ def render_command(
     sel = parse_frames(frames, clip.frames)
     body = load_skin(skin, clip.skeleton, muscles="muscles" in chosen)
     scene = ClipScene(body, clip, chosen, sel)
-    r = Renderer(body, wh, method=method)
+    r = Renderer(body, wh, method=method, cull=body.name.startswith("default:"))
     try:
         with FrameWriter(out, fps or clip.rate, len(sel), numbers=sel) as w, Progress(
                 TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
@@ -143,7 +143,7 @@ def preview_command(
         from rig import humanoid
         from viewer.live import demo_motion
         skeleton = humanoid(1)
-        source = demo_motion(skeleton)
+        source = demo_motion(skeleton, realtime=has_display())
         clip = None
     else:
         clip = load_clip(clip_path)
