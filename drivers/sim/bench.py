@@ -45,8 +45,9 @@ def _sdk_cycle(port):
         gw.addParam(i, list((2048).to_bytes(4, "little")))
 
     def cycle(k):
-        if gr.txRxPacket() != dxl.COMM_SUCCESS:
-            raise RuntimeError("sync read failed during the benchmark")
+        result = gr.txRxPacket()
+        if result != dxl.COMM_SUCCESS:
+            raise RuntimeError(f"sync read failed during the benchmark: {ph.getTxRxResult(result)}")
         for i in IDS:
             gw.changeParam(i, list((2048 + (k % 200)).to_bytes(4, "little")))
         gw.txPacket()

@@ -173,8 +173,12 @@ class SimBus:
                 if k not in self.unplugged:
                     s.step(now)
 
-    def write(self, data: bytes) -> int:
-        """Bytes from the host; returns how many were taken (all)."""
+    def write(self, data: bytes, at: float | None = None) -> int:
+        """Bytes from the host; returns how many were taken (all).
+
+        ``at`` (wire clock, s) is when they reached the wire, if earlier than now: an endpoint that woke up late
+        passes the time it saw them, so its own latency does not lengthen the modelled wire time.
+        """
         with self.lock:
             self._rx += data
             frames, used, skipped = self._split(self._rx)
@@ -185,13 +189,13 @@ class SimBus:
                 return len(data)
             self.step()
             for frame in frames:
-                self._deliver(frame)
+                self._deliver(frame, at)
         return len(data)
 
-    def _deliver(self, frame: bytes) -> None:
+    def _deliver(self, frame: bytes, at: float | None = None) -> None:
         self.stats["packets"] += 1
         wire, faults = self.wire, self.faults
-        t_end = wire.transmit(len(frame))
+        t_end = wire.transmit(len(frame), at)
         slots = self.engine.handle(frame)
         t = t_end
         for slot in slots:
@@ -227,6 +231,11 @@ class SimBus:
         """Wire-clock time at which the next byte will have arrived (None when nothing is on the way)."""
         with self.lock:
             return self.wire.next_arrival()
+
+    def next_complete(self) -> float | None:
+        """Wire-clock time at which the oldest reply on the way will have arrived whole."""
+        with self.lock:
+            return self.wire.next_complete()
 
     def reset_input(self) -> None:
         """Discard what has arrived (bytes still on the wire, such as a late reply, arrive later as on hardware)."""

@@ -64,13 +64,16 @@ class PtyEndpoint:
         stop = stop or self._stop
         bus, master, wire_clock = self.bus, self.master, self.bus.wire.clock
         while not stop.is_set() and not self._stop.is_set():
-            nxt = bus.next_arrival()
+            # Hand over whole replies: a host cannot use part of a packet, and a wake-up per byte time would cost
+            # more than the wire time it models (a USB adapter delivers in chunks too).
+            nxt = bus.next_complete()
             timeout = 0.2 if nxt is None else max(0.0, nxt - wire_clock())
             try:
                 ready, _, _ = select.select([master, self._wake_r], [], [], timeout)
             except (OSError, ValueError):
                 return
             if master in ready:
+                seen = wire_clock()
                 try:
                     data = os.read(master, 65536)
                 except BlockingIOError:
@@ -81,7 +84,7 @@ class PtyEndpoint:
                         continue
                     raise
                 if data:
-                    bus.write(data)
+                    bus.write(data, at=seen)
             out = bus.read()
             while out:
                 try:

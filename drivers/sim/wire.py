@@ -22,11 +22,11 @@ class Wire:
     def byte_time(self) -> float:
         return 10.0 / self.baud
 
-    def transmit(self, n: int) -> float:
-        """The host sends ``n`` bytes now; returns when the last one has reached the servos."""
+    def transmit(self, n: int, at: float | None = None) -> float:
+        """The host sends ``n`` bytes now (or at ``at``); returns when the last one has reached the servos."""
         if not self.timing:
             return 0.0
-        start = max(self.clock(), self.free_at)
+        start = max(self.clock() if at is None else at, self.free_at)
         self.free_at = start + n * self.byte_time
         return self.free_at
 
@@ -84,6 +84,15 @@ class Wire:
         if self.arrived:
             return self.clock()
         return self.segments[0][1] if self.segments else None
+
+    def next_complete(self) -> float | None:
+        """When the oldest reply still on the wire will have arrived whole (None when nothing is on the way)."""
+        if self.arrived:
+            return self.clock()
+        if not self.segments:
+            return None
+        data, t0, bt = self.segments[0]
+        return t0 + (len(data) - 1) * bt
 
     def discard_arrived(self) -> None:
         self._flush()

@@ -165,3 +165,13 @@ def test_any_well_framed_instruction_is_handled(k, dev_id, inst, params):
         if protocol == "dynamixel2" and f[4] == dx.BROADCAST_ID:
             continue                                   # a fast-read reply: one packet for the whole group
         assert codec.decode_status(f).id in (1, 2, 3)
+
+
+def test_faults_and_timing_from_a_url():
+    url = "sim://feetech-sts?model=sts3215&ids=1-6&name=urlfaults&wire_timing=1&fault=drop=0.25,late=0.1,seed=3"
+    try:
+        bus = sim.bus_for_url(url)
+        assert (bus.faults.drop, bus.faults.late, bus.faults.seed) == (0.25, 0.1, 3)
+        assert bus.wire.timing and [s.id for s in bus.servos] == [1, 2, 3, 4, 5, 6]
+    finally:
+        sim.forget(url)
