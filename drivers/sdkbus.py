@@ -151,8 +151,8 @@ class SdkBus(Bus):
             if more:
                 buf += more
                 left = (n - len(buf)) * h.tx_time_per_byte * 1e-3  # s still on the wire at the least
-                if left > SLEEP_OVER:
-                    time.sleep(left * SLEEP_FRACTION)
+                if left > SLEEP_MIN:  # wake early: a sleep overshoots by up to a few hundred us on a busy machine
+                    time.sleep(left - SLEEP_EARLY)
             elif h.isPacketTimeout():
                 break
         return buf
@@ -248,4 +248,4 @@ class _Prefixed:
 
 
 FEETECH_GLOBAL = threading.RLock()
-SLEEP_OVER, SLEEP_FRACTION = 3e-4, 0.9
+SLEEP_MIN, SLEEP_EARLY = 6e-4, 4e-4  # s
