@@ -97,6 +97,8 @@ class SimBus:
     def add_servo(self, servo_id: int, model: str | None = None) -> SimServo:
         """Add a servo (another one with an existing ID is allowed: that is the duplicate-ID fault)."""
         m = get_model(model) if model else self.model
+        if self.protocol not in m.family.protocols:
+            raise BusError(f"servo model {m.name} speaks {m.protocol}, not {self.protocol}: it cannot join this bus")
         s = SimServo(m, servo_id, self.clock, self.supply_voltage, self.baud, on_readdress=self.invalidate)
         with self.lock:
             self.servos.append(s)

@@ -62,12 +62,13 @@ class SimServo(ServoPhysics):
         self._torque_addr = table["Torque_Enable"].addr
         self._feetech_level = "Response_Status_Level" in table
         self._level_addr = table["Response_Status_Level" if self._feetech_level else "Status_Return_Level"].addr
+        self.factory = bytes(defaults)        # as shipped: ID 1 at the family's factory baud
+        # As set up on this bus: its ID and the bus's speed, saved in EEPROM like a configured servo.
         defaults[self.a["ID"]] = servo_id
         if baud is not None:
             code = next((c for c, b in fam.baud.items() if b == baud), None)
             if code is not None:
                 defaults[self.a["Baud_Rate"]] = code
-        self.factory = bytes(defaults)
         self.persisted = bytearray(defaults[:fam.eeprom_end])
         self.mem = bytearray(defaults)
         self.eeprom_end = fam.eeprom_end

@@ -346,3 +346,25 @@ def test_ax_wheel_mode_turns_with_sign_magnitude_speed(clock):
     bus.write(d1.read(1, 38, 2))
     speed = int.from_bytes(d1.decode_status(d1.split(bus.read())[0][-1]).params, "little")
     assert speed == 200 | 1 << 10
+
+
+def test_factory_reset_options(xbus):
+    for i in (1, 2):
+        dx_write(xbus, i, 9, 0, 1)                           # return delay 0
+        dx_write(xbus, i, 7, 10 + i, 1)                      # IDs 11, 12
+    (st,) = dx_talk(xbus, dx.factory_reset(11, 0x02))        # everything but ID and baud
+    assert st.error == 0
+    assert dx_read(xbus, 11, 9, 1) == 250
+    dx_talk(xbus, dx.factory_reset(12, 0xFF))                # everything: back to ID 1 at 57600 baud
+    assert dx_talk(xbus, dx.ping(12)) == []
+    assert [s.baud for s in xbus.listeners(1)] == [57600]
+    xbus.set_host_baud(1_000_000)                            # a host at the bus's speed no longer hears it
+    assert xbus.listeners(1) == [] and len(xbus.listeners(11)) == 1
+
+
+def test_mixed_models_on_one_bus_must_share_the_protocol(xbus):
+    s = xbus.add_servo(7, "xm430-w350")
+    (st,) = dx_talk(xbus, dx.ping(7))
+    assert struct.unpack("<H", st.params[:2])[0] == 1020 and s.model.name == "xm430-w350"
+    with pytest.raises(BusError, match="cannot join this bus"):
+        xbus.add_servo(8, "sts3215")
