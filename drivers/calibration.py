@@ -128,24 +128,28 @@ class CalibrationTable:
         return lo, hi
 
 
-def capture_range(samples, wraps_at: int = 4096) -> tuple[np.ndarray, np.ndarray]:
+def capture_range(samples, wraps_at=4096) -> tuple[np.ndarray, np.ndarray]:
     """Travel of each joint from readings taken while a person swept it.
 
-    samples: (T, A) ticks in time order (consecutive samples of one joint must be less than half a turn apart).
+    samples: (T, A) ticks in time order (consecutive samples of one joint must be less than half a turn apart);
+    wraps_at: one modulus for all, or (A,) per joint (0 where readings never wrap).
     Returns (range_min, range_max), each (A,) int64, in the convention of :class:`JointCalibration`.
     """
     s = np.asarray(samples, dtype=np.float64)
     if s.ndim != 2 or s.shape[0] == 0:
         raise CalibrationError(f"range capture needs (T, A) samples, got shape {s.shape}")
-    if not wraps_at:
-        return s.min(0).astype(np.int64), s.max(0).astype(np.int64)
-    u = np.unwrap(s, axis=0, period=wraps_at)
-    lo, hi = u.min(0), u.max(0)
-    over = np.nonzero(hi - lo >= wraps_at - 1)[0]
-    if over.size:
-        raise CalibrationError(f"joint(s) {', '.join(map(str, over))} turned a full revolution or more during range "
-                               "capture; use extended (multi-turn) mode with wraps_at = 0 for them")
-    return np.mod(lo, wraps_at).astype(np.int64), np.mod(hi, wraps_at).astype(np.int64)
+    w = np.broadcast_to(np.asarray(wraps_at, dtype=np.int64), s.shape[1:])
+    lo, hi = s.min(0), s.max(0)
+    for period in np.unique(w[w > 0]):  # one or two distinct moduli in practice
+        cols = w == period
+        u = np.unwrap(s[:, cols], axis=0, period=float(period))
+        ulo, uhi = u.min(0), u.max(0)
+        over = np.nonzero(cols)[0][uhi - ulo >= period - 1]
+        if over.size:
+            raise CalibrationError(f"joint(s) {', '.join(map(str, over))} turned a full revolution or more during "
+                                   "range capture; use extended (multi-turn) mode with wraps_at = 0 for them")
+        lo[cols], hi[cols] = np.mod(ulo, period), np.mod(uhi, period)
+    return lo.astype(np.int64), hi.astype(np.int64)
 
 
 def centre_seam(cal: JointCalibration, offset_sign: int = 1) -> JointCalibration:

@@ -7,6 +7,7 @@ import sys
 import threading
 import time
 from contextlib import ExitStack
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -306,7 +307,10 @@ def _capture(group: MotorGroup, acts, old, lines: Lines, rate: float) -> dict[st
     n = len(names)
     proto = group.bus.protocol
     defaults = [default_calibration(proto, a.model) for a in acts]
-    wraps = defaults[0].wraps_at
+    if group.bus.family.name == "x":  # extended position mode (4) counts turns: its readings never wrap
+        modes = group.bus.sync_read(group.ids, "Operating_Mode")
+        defaults = [replace(d, wraps_at=0) if m == 4 else d for d, m in zip(defaults, modes)]
+    wraps = np.array([d.wraps_at for d in defaults])
 
     _say(f"[1/3] zero: put every joint of {', '.join(names)} at its zero pose (0 rad in the profile), "
          "then press Enter")
@@ -318,8 +322,8 @@ def _capture(group: MotorGroup, acts, old, lines: Lines, rate: float) -> dict[st
     s = []
     _wait_sampling(group, lines, rate, s)
     moved = s[-1].astype(np.int64) - zero
-    if wraps:
-        moved = (moved + wraps // 2) % wraps - wraps // 2
+    half = np.maximum(wraps, 1) // 2
+    moved = np.where(wraps > 0, (moved + half) % np.maximum(wraps, 1) - half, moved)
     direction = np.where(moved > 0, 1, -1)
     kept = np.abs(moved) < 20  # too little motion to tell: keep what the profile had
     for k in np.nonzero(kept)[0]:
@@ -332,7 +336,7 @@ def _capture(group: MotorGroup, acts, old, lines: Lines, rate: float) -> dict[st
 
     def show(smp):
         lo, hi = capture_range(np.array(smp), wraps)
-        span = (hi - lo) % wraps if wraps else hi - lo
+        span = np.where(wraps > 0, (hi - lo) % np.maximum(wraps, 1), hi - lo)
         _say("      " + "  ".join(f"{names[k]} {span[k]}" for k in range(n)) + "  (ticks of travel so far)")
 
     while True:

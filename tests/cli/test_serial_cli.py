@@ -211,3 +211,37 @@ def test_lerobot_export_and_import_through_the_profile(cli, url, tmp_path):
     got = read_calibration(q)
     assert got["elbow"] == cal["elbow"] and got["shoulder"].homing_offset == 15
     assert got["shoulder"].range_min == 1400 and got["shoulder"].zero == 2100  # 2100 is mid-range
+
+
+def test_calibrate_the_shipped_puppet_arm_with_a_joint_across_the_encoder_seam(cli, tmp_path, monkeypatch):
+    url = "sim://feetech-sts?model=sts3215&ids=1-6&name=seam-puppet"
+    forget(url)
+    sim = bus_for_url(url)
+    p = tmp_path / "puppet.toml"
+    p.write_text((PROFILES / "sim_puppet_arm.toml").read_text().replace(
+        'port = "sim://feetech-sts?model=sts3215&ids=1-6"', f'port = "{url}"'))
+    ids = range(1, 7)
+    zero = {i: 0.1 * i for i in ids}
+    zero[6] = math.pi - 0.2  # the wrist roll servo sits with its 0/4095 seam inside the joint's travel
+    horn = lambda q: {i: zero[i] + q.get(i, 0.0) for i in ids}  # noqa: E731
+    monkeypatch.setattr(sys, "stdin", Hand(sim, [
+        (horn({}), "\n"), (horn({i: 0.2 for i in ids}), "\n"),
+        (horn({i: -0.9 for i in ids}), "\n"), (horn({6: -0.2}), "\n"), (horn({6: 0.5}), "\n"),  # a sweep through
+        (horn({i: 0.9 for i in ids}), "\n"), (horn({}), "done\n")]))                           # the seam
+    r = cli("calibrate", p, "--yes")
+    assert r.code == 0, r.err
+    cals = read_calibration(p)
+    assert set(cals) == {"shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_pitch", "wrist_roll"}
+    wrist = cals["wrist_roll"]
+    assert not wrist.crosses_seam and wrist.homing_offset != 0
+    assert sim.servo(6).get("Homing_Offset") == wrist.homing_offset  # the seam moved out of the travel, in the servo
+    joints = [Joint("wrist_roll", 6, -1.5, 1.5, 3.0, wrist)]
+    with MotorGroup(open_bus(url, "feetech-sts"), joints) as g:
+        seen = []
+        for q in np.linspace(-0.9, 0.9, 10):  # raw readings would jump by 4096 ticks part-way through
+            sim.servo(6).move_by_hand(zero[6] + q)
+            time.sleep(0.002)
+            seen.append(g.read()[0])
+        assert np.allclose(seen, np.linspace(-0.9, 0.9, 10), atol=2 / TICKS_PER_RAD)
+        assert g.lower[0] == pytest.approx(-0.9, abs=2e-3) and g.upper[0] == pytest.approx(0.9, abs=2e-3)
+    forget(url)
