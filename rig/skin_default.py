@@ -112,7 +112,7 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
         hip, knee, ankle = c[f"{side}_hip"], c[f"{side}_knee"], c[f"{side}_talocrural"]
         sho, elb, wri = c[f"{side}_shoulder"], c[f"{side}_elbow"], c[f"{side}_radiocarpal"]
         # legs: thigh, calf with its belly, foot and toes on the floor
-        add(hip - lat * sgn * 0.015 * s, knee, 0.080, 0.052, idx(f"{side}_hip"))
+        add(hip - lat * sgn * 0.015 * s, knee, 0.076, 0.052, idx(f"{side}_hip"))
         belly = knee + 0.3 * (ankle - knee) - fwd * 0.015 * s
         add(knee, belly, 0.050, 0.056, idx(f"{side}_knee"))
         add(belly, ankle, 0.056, 0.032, idx(f"{side}_knee"))
@@ -127,7 +127,7 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
         mtp_p = (mtp if mtp is not None else ankle + foot_dir * 0.11 * s) * np.array([1, 0, 1])
         toe_p = (toe if toe is not None else mtp_p + foot_dir * 0.1 * s) * np.array([1, 0, 1])
         for p in (heel_p, mtp_p, toe_p):
-            p[1] = floor + rs
+            p[1] = floor + rs + 0.008 * s  # the soft union swells the sole ~8 mm below its capsules
         ankle_owner = idx(f"{side}_talocrural")
         add(ankle, heel_p + foot_dir * 0.02 * s, 0.034, 0.030, ankle_owner)
         add(heel_p, mtp_p, 0.030, 0.030, ankle_owner)
@@ -137,14 +137,17 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
         arm = _unit(elb - sho)
         add(sho - arm * 0.01 * s, sho + arm * 0.07 * s, 0.052, 0.047, idx(f"{side}_shoulder"))
         add(sho, elb, 0.046, 0.036, idx(f"{side}_shoulder"))
-        add(elb, wri, 0.036, 0.025, idx(f"{side}_elbow"))
-        tip = _site(skel, f"{side}_hand_tip", f"{side}_radiocarpal")
+        # forearm and hand sit a little outward of their bones (the carrying angle), clear of hip and thigh
         fore = _unit(wri - elb)
+        out = lat * sgn - (lat * sgn @ fore) * fore
+        out = out / np.linalg.norm(out) * 0.008 * s if np.linalg.norm(out) > 0.3 else np.zeros(3)
+        tip = _site(skel, f"{side}_hand_tip", f"{side}_radiocarpal")
         tip = wri + fore * 0.17 * s if tip is None else tip
+        add(elb, wri + out, 0.036, 0.025, idx(f"{side}_elbow"))
         width = _unit(fwd - (fwd @ fore) * fore)
         for o in (-1, 1):
-            add(wri + width * o * 0.018 * s, tip - fore * 0.02 * s + width * o * 0.014 * s, 0.020, 0.013,
-                idx(f"{side}_radiocarpal"))
+            add(wri + out + width * o * 0.018 * s, tip + out - fore * 0.02 * s + width * o * 0.014 * s, 0.020,
+                0.013, idx(f"{side}_radiocarpal"))
         # shoulder girdle: the clavicle's own joint where the skeleton has one, otherwise the chest
         girdle = sh_mid - up * 0.03 * s
         owner = idx(f"{side}_sternoclavicular") if f"{side}_sternoclavicular" in skel else -1
@@ -152,11 +155,11 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
     # trunk: two columns from the hips to the shoulders, each vertex to its nearest spine bone
     for sgn in (1.0, -1.0):
         # narrow enough that the hanging arms and hands stay apart from the trunk (no webbing when raised)
-        col = [hip_mid + lat * sgn * 0.065 * s - up * 0.03 * s - fwd * 0.01 * s,
+        col = [hip_mid + lat * sgn * 0.055 * s - up * 0.03 * s - fwd * 0.01 * s,
                hip_mid + lat * sgn * 0.045 * s + up * 0.20 * s,
                hip_mid + lat * sgn * 0.05 * s + up * 0.38 * s + fwd * 0.005 * s,
                sh_mid + lat * sgn * 0.06 * s - up * 0.05 * s - fwd * 0.01 * s]
-        chain(col, [0.098, 0.088, 0.095, 0.078], -1)
+        chain(col, [0.095, 0.088, 0.095, 0.078], -1)
     skull = c["skullbase"]
     add(sh_mid - up * 0.04 * s, skull + up * 0.02 * s, 0.058, 0.050, -1)
     top = _site(skel, "skull_vertex", "skullbase")
@@ -253,5 +256,5 @@ def default_skin(skeleton: Skeleton, vertices: int = 17_000, bind: bool = True) 
                 parts=parts, name=f"default:{skeleton.name}")
     if bind:
         from .binding import bind as _bind
-        _bind(skin)
+        skin.meta["binding"] = _bind(skin)
     return skin

@@ -56,6 +56,7 @@ def load_skin(spec: str, skeleton, muscles: bool = True):
     if spec == "default":
         from rig.skin_default import default_skin
         skin = default_skin(skeleton)
+        typer.echo(f"note: default skin of {len(skin.vertices)} vertices; binding: {skin.meta['binding']}", err=True)
     elif spec == "makehuman":
         from rig.makehuman import load_makehuman
         skin = load_makehuman()
