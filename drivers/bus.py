@@ -188,6 +188,7 @@ class Bus(ABC):
         self.family: Family = FAMILIES[PROTOCOL_FAMILY[self.protocol]]
         self.lock = threading.RLock()
         self.closed = False
+        self.scan_problems: list[str] = []
 
     # -- registers
     def reg(self, register: str | Reg) -> tuple[str, Reg]:
@@ -215,10 +216,18 @@ class Bus(ABC):
         """Model number of servo ``id``, or None when nothing answers."""
 
     def scan(self, ids: Iterable[int] = range(0, 253)) -> list[dict]:
-        """``[{"id", "model", "model_number"}]`` of every servo that answers, in id order."""
-        found = []
+        """``[{"id", "model", "model_number"}]`` of every servo that answers, in id order.
+
+        An ID whose replies come back garbled (two servos sharing it, most often) does not stop the scan: it is
+        left out of the list and its error kept in :attr:`scan_problems`.
+        """
+        found, self.scan_problems = [], []
         for i in ids:
-            n = self.ping(int(i))
+            try:
+                n = self.ping(int(i))
+            except NoReply as e:
+                self.scan_problems.append(str(e))
+                continue
             if n is not None:
                 found.append({"id": int(i), "model": self.describe(n), "model_number": int(n)})
         return found

@@ -67,9 +67,13 @@ def parse_ids(text: str) -> list[int]:
     return ids
 
 
-def _probe(port: str, protocol: str, baud: int, ids) -> list[dict]:
+def _probe(port: str, protocol: str, baud: int, ids, warn: bool = False) -> list[dict]:
     with open_bus(port, protocol, baud) as bus:
-        return bus.scan(ids)
+        rows = bus.scan(ids)
+        if warn:
+            for problem in bus.scan_problems:
+                print(f"marionette: {problem}", file=sys.stderr)
+        return rows
 
 
 def _hint(port: str, protocol: str, baud: int, ids) -> str:
@@ -103,7 +107,7 @@ def scan(port: str = typer.Option(..., "--port", help="Device path, pty path or 
     for b in (candidate_bauds(protocol) if all_bauds else [baud]):
         if all_bauds:
             print(f"scanning {port} at {b} baud ...", file=sys.stderr)
-        found = _probe(port, protocol, b, id_list)
+        found = _probe(port, protocol, b, id_list, warn=True)
         rows += [dict(r, baud=b) for r in found] if all_bauds else found
     if as_json:
         print(json.dumps(rows))

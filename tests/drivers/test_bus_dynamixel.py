@@ -177,6 +177,8 @@ def test_duplicate_ids_are_reported_as_such(rig):
     with pytest.raises(NoReply, match="two servos may share ID 3"):
         bus.ping(3)
     assert bus.ping(4) == 1060
+    assert [r["id"] for r in bus.scan(range(1, 6))] == [1, 2, 4, 5]  # the scan goes on past it ...
+    assert len(bus.scan_problems) == 1 and "ID 3" in bus.scan_problems[0]  # ... and says what it saw
 
 
 def test_second_opener_of_a_port_is_told_it_is_busy(rig):

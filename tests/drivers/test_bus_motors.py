@@ -102,7 +102,8 @@ def test_move_to_reaches_the_goal_at_the_slew_limit(sim_url):
         g.enable()
         t0 = time.monotonic()
         g.move_to([0.3, 0.5, -0.3], rate_hz=200)
-        assert time.monotonic() - t0 >= 0.5 / 2.0 - 0.02  # the knee's 0.5 rad at 2 rad/s cannot be quicker
+        # the knee's 0.5 rad at 2 rad/s cannot be quicker (less the one step a max_step_time gap allows)
+        assert time.monotonic() - t0 >= (0.5 - 2.0 * g.max_step_time) / 2.0
         with pytest.raises(LimitError, match="knee"):
             g.move_to([0.0, 3.0, 0.0])
 
