@@ -4,12 +4,14 @@ Figures (20 XL430s, Present Position sync read + Goal Position sync write per cy
 ``sim_only_us`` the simulator's own cost per cycle (bytes in, bytes out, physics); ``sdk_url_us`` the unmodified
 dynamixel_sdk through ``sim://`` in-process; ``sdk_pty_us`` the same through a pseudo-terminal (the baseline: how
 any other program reaches the simulator); ``wire_efficiency`` the cycle rate the SDK reaches on a wire-timed bus
-(1 Mbaud, return delay 0) as a fraction of the 28 + 21N byte wire limit. Each figure is the best of several runs,
+(1 Mbaud, return delay 0) as a fraction of the 28 + 21N byte wire limit, in-process through ``sim://`` and
+(``wire_efficiency_pty_process``) through a pty served by another process. Each figure is the best of several runs,
 because this is usually measured on a shared machine.
 """
 from __future__ import annotations
 
 import json
+import multiprocessing
 import os
 import platform
 import sys
@@ -21,6 +23,7 @@ from .pty import PtyEndpoint
 from .url import forget, register, url_port_handler
 
 IDS = list(range(1, 21))
+FAILED = [0]   # SDK cycles that timed out during this run
 
 
 def _best(fn, n: int, reps: int) -> float:
@@ -45,13 +48,23 @@ def _sdk_cycle(port):
         gw.addParam(i, list((2048).to_bytes(4, "little")))
 
     def cycle(k):
-        result = gr.txRxPacket()
-        if result != dxl.COMM_SUCCESS:
-            raise RuntimeError(f"sync read failed during the benchmark: {ph.getTxRxResult(result)}")
+        if gr.txRxPacket() != dxl.COMM_SUCCESS:
+            # On a loaded 2-core machine the serving side can miss a scheduling slice longer than the SDK's
+            # timeout; count it (it shows in the figure as a slow cycle) rather than abort the run.
+            FAILED[0] += 1
         for i in IDS:
             gw.changeParam(i, list((2048 + (k % 200)).to_bytes(4, "little")))
         gw.txPacket()
     return cycle
+
+
+def _serve_timed(conn) -> None:
+    bus = SimBus("dynamixel2", "xl430-w250", IDS, wire_timing=True)
+    for s in bus.servos:
+        s.set("Return_Delay_Time", 0)
+    ep = PtyEndpoint(bus)
+    conn.send(ep.path)
+    ep.serve_forever()
 
 
 def run(n: int = 100, reps: int = 20) -> dict:
@@ -97,6 +110,22 @@ def run(n: int = 100, reps: int = 20) -> dict:
     out["wire_limit_hz"] = round(1 / limit_s, 1)
     out["wire_timed_hz"] = round(1 / cycle_s, 1)
     out["wire_efficiency"] = round(limit_s / cycle_s, 3)
+
+    # The same through a pty served by another process, as `marionette sim serial --wire-timing` does.
+    ctx = multiprocessing.get_context("fork")
+    parent, child = ctx.Pipe()
+    proc = ctx.Process(target=_serve_timed, args=(child,), daemon=True)
+    proc.start()
+    try:
+        port = dxl.PortHandler(parent.recv())
+        port.openPort()
+        cycle_s = _best(_sdk_cycle(port), 50, 5)
+        port.closePort()
+    finally:
+        proc.terminate()
+        proc.join(5)
+    out["wire_efficiency_pty_process"] = round(limit_s / cycle_s, 3)
+    out["sdk_failed_cycles"] = FAILED[0]
     out["baseline"] = "sdk_pty_us"
     return out
 
