@@ -33,11 +33,11 @@ class Determinants:
 
     compass_gait: bool = True
     flat_foot: bool = False                     # feet lift and land flat (robots without toe joints)
-    pelvic_rotation: float = D(4.0)
+    pelvic_rotation: float = D(3.5)
     pelvic_tilt: float = D(5.0)
     stance_knee_flexion: float = D(15.0)
     heel_strike_knee_flexion: float = D(3.0)    # the least knee bend the pelvis height allows (reach margin)
-    toe_off_plantarflexion: float = D(20.0)     # stance ankle plantar flexion (joint angle) at lift-off
+    toe_off_plantarflexion: float = D(22.0)     # stance ankle plantar flexion (joint angle) at lift-off
     toe_off_shank_guess: float = D(40.0)        # first guess of the shank's lean at lift-off (refined by IK)
     heel_strike_pitch: float = D(12.0)          # toe-up foot angle at heel strike
     lateral_fraction: float = 0.025             # lateral pelvic displacement amplitude / leg length
@@ -45,9 +45,9 @@ class Determinants:
     zmp_lateral: float | None = None            # robots: lateral motion from the cart-table model, with the ZMP
                                                 # reference this share of the way to each stance foot's centre
     stand_knee_flexion: float = D(4.0)          # knees at the start and the end, standing
-    pelvis_pitch: float = D(0.0)                # forward lean of the pelvis (robots walk crouched forward)
+    pelvis_pitch: float = D(6.0)                # anterior pelvic tilt (the spine above stands upright)
     trunk_counter_rotation: float = 0.6         # share of the pelvic rotation the spine undoes
-    apex_fraction: float = 0.17                 # swing ankle apex above its rest height / leg length
+    apex_fraction: float = 0.20                 # swing ankle apex above its rest height / leg length
     apex_at: float = 0.3                        # where along the swing the apex sits (share of its travel)
     lead_fraction: float | None = None          # front ankle ahead of the pelvis at heel strike / (step + ds
                                                 # travel); None: the lead that lets the pelvis ride highest

@@ -47,7 +47,8 @@ ROBOT_DETERMINANTS = dict(flat_foot=True, compass_gait=False, pelvic_rotation=ma
                           pelvic_tilt=math.radians(0.0), heel_strike_knee_flexion=math.radians(25.0),
                           stand_knee_flexion=math.radians(25.0), trunk_counter_rotation=0.0, apex_fraction=0.08,
                           apex_at=0.5, arm_swing=math.radians(8.0), elbow_flexion=math.radians(20.0), elbow_swing=0.0,
-                          lateral_hold=0.6, lead_fraction=0.5, velocity_ramp=0.4, zmp_lateral=1.0)
+                          lateral_hold=0.6, lead_fraction=0.5, velocity_ramp=0.4, zmp_lateral=1.0,
+                          pelvis_pitch=0.0)
 
 
 @dataclass
