@@ -189,6 +189,7 @@ class Bus(ABC):
         self.lock = threading.RLock()
         self.closed = False
         self.scan_problems: list[str] = []
+        self.alarms: dict[int, int] = {}  # id -> alarm bits of its last status packet
 
     # -- registers
     def reg(self, register: str | Reg) -> tuple[str, Reg]:
@@ -203,6 +204,13 @@ class Bus(ABC):
 
     def _signed(self, name: str):
         return self.family.signed.get(name)
+
+    def alarm_text(self, id: int, bits: int) -> str:
+        """What a servo's alarm bits mean (X series: read from Hardware_Error_Status, the status byte only flags it)."""
+        if "Hardware_Error_Status" in self.family.table:
+            bits = self.read(id, "Hardware_Error_Status")
+        names = [k for k, b in self.family.hw_errors.items() if bits & b]
+        return ", ".join(names) if names else f"alarm bits {bits:#x}"
 
     def describe(self, model_number: int) -> str:
         try:

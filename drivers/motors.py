@@ -96,6 +96,13 @@ class MotorGroup:
                            f"and that each servo has the ID the profile gives it (marionette scan)")
         return rows
 
+    def faults(self) -> dict[str, str]:
+        """Actuators whose servo flagged a hardware alarm in its last status packet: name -> what it reports."""
+        alarms = self.bus.alarms
+        if not alarms:
+            return {}
+        return {n: self.bus.alarm_text(i, alarms[i]) for n, i in zip(self.names, self.ids) if alarms.get(i)}
+
     # -- reading
     def read_ticks(self) -> np.ndarray:
         return self.bus.sync_read(self.ids, "Present_Position")
@@ -180,6 +187,12 @@ class MotorGroup:
         """Send (A,) goal angles (rad) in one sync write; returns what was sent."""
         if not self.torque_on:
             raise BusError("torque is off: call enable() before sending goals")
+        bad = self.faults()
+        if bad:
+            name, what = next(iter(bad.items()))
+            i = self.ids[self.names.index(name)]
+            raise BusError(f"{name} (ID {i}) reports {what}: it drops torque until rebooted (power-cycle it, or "
+                           "the reboot instruction); nothing was sent")
         now = time.monotonic()
         goal = self.clamp(goal, now) if clamp else self.check_goal(goal, now)
         self.bus.sync_write(self.ids, "Goal_Position", self.table.to_ticks(goal))

@@ -14,7 +14,7 @@ from typing import Sequence
 import numpy as np
 import serial
 
-from .bus import Bus, NoReply, PortError, ServoError, port_error, sdk_port_class
+from .bus import Bus, NoReply, PortError, port_error, sdk_port_class
 from .errors import BusError
 
 
@@ -30,7 +30,6 @@ class SdkBus(Bus):
         self.ph = self.packet_handler()
         self.h = sdk_port_class(sdk.PortHandler)(port)
         self.h.latency_ms = float(latency_ms)
-        self.alarms: dict[int, int] = {}  # id -> hardware alarm bits of its last status packet (0 once cleared)
         self._names = {r.addr: n for n, r in self.family.table.items()}
         with self._txn():
             if not self.h.setBaudRate(self.baud):  # opens the port (and re-opens it on later calls)

@@ -152,3 +152,19 @@ def test_calibrated_travel_across_the_seam_reads_and_drives_wrap_free(sim_url):
         assert lo == pytest.approx(-400 / TICKS_PER_RAD) and hi == pytest.approx(396 / TICKS_PER_RAD)
         ticks = g.table.to_ticks(np.array([[lo], [0.0], [0.6], [hi]]))[:, 0]
         assert np.all(np.diff(ticks) > 0)          # goals never wrap through the seam
+
+
+def test_an_overloaded_servo_is_named_and_no_more_goals_are_sent(sim_url):
+    url, sim = sim_url()
+    with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
+        g.enable()
+        sim.servo(2).external_torque = 3.0  # twice the XL430's stall torque, held
+        for _ in range(20):
+            settle(sim, 0.1)
+            g.read()
+        assert g.faults() == {"knee": "overload"}
+        goal_before = sim.servo(1).get("Goal_Position")
+        with pytest.raises(BusError, match=r"knee \(ID 2\) reports overload: .*power-cycle.*nothing was sent"):
+            g.write(g.last_goal)
+        g.bus.ping(1)
+        assert sim.servo(1).get("Goal_Position") == goal_before
