@@ -17,12 +17,15 @@ $(STAMP): pyproject.toml
 
 setup: $(STAMP)
 
-# libegl1 + libgl1 let moderngl render offscreen through EGL on Mesa llvmpipe.
+# libegl1 + libgl1 (and Mesa's EGL vendor and llvmpipe driver, which a slim image may lack) let moderngl render
+# offscreen through EGL on the CPU.
+GL_PACKAGES := libegl1 libgl1 libegl-mesa0 libgl1-mesa-dri
 system-deps:
-	@if ! ldconfig -p | grep -q 'libEGL.so.1' || ! ldconfig -p | grep -q 'libGL.so.1'; then \
-	  echo "installing libegl1 libgl1 (headless rendering)"; \
+	@if ! ldconfig -p | grep -q 'libEGL.so.1' || ! ldconfig -p | grep -q 'libGL.so.1' \
+	    || ! ls /usr/share/glvnd/egl_vendor.d/*mesa*.json >/dev/null 2>&1; then \
+	  echo "installing $(GL_PACKAGES) (headless rendering)"; \
 	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
-	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends libegl1 libgl1 >/dev/null; \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq --no-install-recommends $(GL_PACKAGES) >/dev/null; \
 	fi
 
 demo: $(STAMP)
