@@ -66,6 +66,7 @@ class FrameState:
     matrices: np.ndarray
     offsets: np.ndarray | None = None
     overlays: list[Lines] = field(default_factory=list)
+    draw_skin: bool = True
 
 
 class Renderer:
@@ -199,13 +200,15 @@ class Renderer:
         p["u_shadow_color"].value = (0.58, 0.59, 0.62)
         ctx.depth_func = "<="
         p["u_pass"].value = 1
-        if floor:
+        if floor and state.draw_skin:
             self.skin_vao.render(moderngl.TRIANGLES)
         ctx.depth_func = "<"
         p["u_pass"].value = 0
         # the skins are closed and wound outward: culling the back halves the fragments to shade
-        ctx.enable(moderngl.CULL_FACE) if self.cull else None
-        self.skin_vao.render(moderngl.TRIANGLES)
+        if self.cull:
+            ctx.enable(moderngl.CULL_FACE)
+        if state.draw_skin:
+            self.skin_vao.render(moderngl.TRIANGLES)
         ctx.disable(moderngl.CULL_FACE)
         for layer in sorted(state.overlays, key=lambda lay: lay.on_top):
             self._draw_lines(layer, vp)
@@ -262,14 +265,30 @@ def _to_ndc(p, vp):
     return out
 
 
+def _clip_segments(seg, vp):
+    """Segments (N, 2, 3) -> clip-space ends (M, 2, 4) cut at the near plane (z >= -w); wholly hidden ones are
+    dropped, with the indices (M,) of those kept."""
+    h = np.concatenate([seg, np.ones(seg.shape[:2] + (1,))], axis=2) @ np.asarray(vp).T
+    d = h[..., 2] + h[..., 3]                   # >= 0 on the visible side of the near plane
+    keep = (d[:, 0] > 0) | (d[:, 1] > 0)
+    h, d = h[keep], d[keep]
+    for a, b in ((0, 1), (1, 0)):
+        cut = d[:, a] <= 0
+        t = d[cut, a] / (d[cut, a] - d[cut, b])
+        h[cut, a] = h[cut, a] + (t + 1e-6)[:, None] * (h[cut, b] - h[cut, a])
+    return h, np.flatnonzero(keep)
+
+
 def _thick(seg, col, width, vp, size):
     """Screen-space quads (two triangles a segment) ``width`` pixels wide, in NDC."""
-    a, b = _to_ndc(seg[:, 0], vp), _to_ndc(seg[:, 1], vp)
-    w, h = size
-    d = (b[:, :2] - a[:, :2]) * np.array([w, h]) / 2
+    h, kept = _clip_segments(seg, vp)
+    a, b = h[:, 0, :3] / h[:, 0, 3:], h[:, 1, :3] / h[:, 1, 3:]
+    col = col[kept]
+    w, hgt = size
+    d = (b[:, :2] - a[:, :2]) * np.array([w, hgt]) / 2
     n = np.stack([-d[:, 1], d[:, 0]], axis=1)
     n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-9)
-    o = np.zeros((len(seg), 3))
-    o[:, :2] = n * (width / 2) * 2 / np.array([w, h])
+    o = np.zeros((len(a), 3))
+    o[:, :2] = n * (width / 2) * 2 / np.array([w, hgt])
     quad = np.stack([a - o, a + o, b + o, a - o, b + o, b - o], axis=1).reshape(-1, 3)
     return quad, np.repeat(col, 6, axis=0)

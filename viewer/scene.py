@@ -51,9 +51,7 @@ class Scene:
             overlays += trajectory_layers({k: p if trail is None else p[:trail] for k, p in self.paths.items()})
         if "skeleton" in self.layers:
             overlays += skeleton_layers(self.joint_positions(m[None])[0], self.skin.skeleton.parents)
-        if "skin" not in self.layers:
-            m = np.zeros_like(m)  # every vertex collapses to the origin: no body drawn
-        return FrameState(m, offsets, overlays)
+        return FrameState(m, offsets, overlays, draw_skin="skin" in self.layers)
 
     # --- camera ---------------------------------------------------------------------------------------------
     def camera(self, pelvis, aspect: float) -> OrbitCamera:
