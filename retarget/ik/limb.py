@@ -21,6 +21,7 @@ from rig.rotation import matrix_to_quat, quat_to_matrix
 from rig.skeleton import Skeleton
 
 from ..errors import RetargetError
+from .fast import ScalarLimb, solve_one
 from .spherical import SphericalLimits
 from .srs import SRSChain, at, hinge_matrix
 from .swivel import choose_swivel
@@ -144,6 +145,7 @@ class Limb:
             projection = self._natural_projection(probe)
         self.chain = SRSChain(off[m], off[e], hl[0], hl[1], projection, self.side)
         self.end_zero = self.end_limits.matrix(self.end_limits.clip(np.zeros((3, 1)))[:, 0])
+        self._scalar = None
 
     @staticmethod
     def _natural_projection(chain: SRSChain) -> np.ndarray:
@@ -185,12 +187,39 @@ class Limb:
         """
         t = np.asarray(targets, float)
         single = t.ndim == 1
+        if single and aim is None and reference is None and base is None and self._fast_ok:
+            out = self._solve_fast(t, orientations, swivel)
+            if out is not None:
+                return out
         pb = self._problem(t.reshape(-1, 3), orientations, aim, axis, reference, base)
         psi, feasible = self._choose(pb, swivel if pb.pref is None else pb.pref)
         q, info = self._finish(pb, psi, feasible)
         if single:
             return q[0], info.squeeze()
         return q, info
+
+    #: subclasses with their own swivel rule turn the scalar path off
+    _fast_ok = True
+
+    def _solve_fast(self, t, orientations, swivel):
+        if self._scalar is None:
+            self._scalar = ScalarLimb(self)
+        goal = None
+        if orientations is not None:
+            o = np.asarray(orientations, float)
+            if o.shape == (4,):
+                o = quat_to_matrix(o)
+            if o.shape != (3, 3):
+                return None
+            goal = o.tolist()
+        if swivel is not None and np.ndim(swivel) != 0:
+            return None
+        out = solve_one(self._scalar, t.tolist(), goal, swivel)
+        if out is None:
+            return None
+        q, (reached, miss, ok, psi, angles, err, ori) = out
+        return np.array(q), SolveInfo(np.bool_(reached), np.float64(miss), np.bool_(ok), np.float64(psi),
+                                      np.array(angles), np.float64(err), np.float64(ori))
 
     def _problem(self, g, orientations, aim, axis, reference, base) -> "_Problem":
         """Everything up to the swivel choice: targets in the base frame, hinge angle, swivel families."""

@@ -89,6 +89,8 @@ class ServoLimb(Limb):
         self._signs = [np.array([a.axis_sign for a in acts]) for acts in (ra, ma, ea)]
 
     # --- solving -------------------------------------------------------------------------------------------
+    _fast_ok = False  # the pinned-axis rule lives in the batch path only
+
     def solve(self, targets, orientations=None, *, aim=None, axis=None, swivel=None, reference=None, base=None):
         if (orientations is not None or aim is not None) and self.end_missing > 1:
             raise RetargetError(f"{self.names[2]} has {3 - self.end_missing} actuator(s) in profile "

@@ -15,6 +15,7 @@ import numpy as np
 from .spherical import TWO_PI, wrap
 
 _EPS = 1e-14
+_ARC = 1e-12
 
 
 def _roots(a, b, c):
@@ -90,8 +91,11 @@ def choose_swivel(joints, n: int, preferred=None):
     key_ref = _sign_keys(fa, fb, fc, ref_psi[:, None])[:, 0]
     prefix = np.bitwise_xor.accumulate(np.concatenate([np.zeros((n, 1), flip.dtype), flip[:, 1:]], axis=1), axis=1)
     keys = prefix ^ (key_ref ^ prefix[rows, ref])[:, None]
-    feas = table[keys] & (lengths > 0)
-    breaker = ~feas & (lengths > 0)
+    # arcs shorter than _ARC are rounding between coincident roots (the two limits of a half-turn range give the
+    # same function): they neither break nor extend a run
+    real = lengths > _ARC
+    feas = table[keys] & real
+    breaker = ~feas & real
     whole = ~breaker.any(axis=1)                                  # every angle is feasible
     # runs of feasible arcs, found on the circle laid out twice so that a run may wrap past +-pi:
     # the run ending at arc t has length c_t - c_(last breaker before t), c the cumulative feasible length

@@ -1,0 +1,312 @@
+"""The single-target fast path: the same closed form and swivel rule as the batch solver, in scalar math.
+
+numpy spends about a microsecond on every call whatever the array size, and one batched solve makes a few hundred
+calls, so one target through the batch path costs about a millisecond. Here every step is a handful of floats and
+``math`` calls on Python tuples. Targets that need the least-violation search (no feasible swivel) or a clip onto a
+limit, and the aim/reference/base options, go through the batch path instead, so results never differ in kind.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+TWO_PI = 2.0 * math.pi
+_EPS = 1e-12
+#: arcs shorter than this (rad) are rounding between coincident roots, not a change of feasibility
+_ARC = 1e-12
+_ALL = [(r, c) for r in range(3) for c in range(3)]
+
+
+class ScalarLimb:
+    """Constants of a :class:`~.limb.Limb` laid out for scalar math."""
+
+    def __init__(self, limb):
+        ch = limb.chain
+        self.d1 = tuple(float(x) for x in ch.d1)
+        self.d2 = tuple(float(x) for x in ch.d2)
+        self.k0, self.rho, self.phi = ch.k0, ch.rho, ch.phi
+        self.hlo, self.hspan = ch.hinge_lower, ch.hinge_span
+        self.rmin, self.rmax = ch.reach_min, ch.reach_max
+        self.p = tuple(float(x) for x in ch.projection)
+        self.f = tuple(float(x) for x in ch.fallback)
+        self.side, self.bend = ch.side, ch._bend_sign
+        rest = ch.d1 + ch.d2
+        self.rest_dir = tuple(float(x) for x in rest / np.linalg.norm(rest))
+        self.joints = [self._joint(limb.root_limits), self._joint(limb.end_limits)]
+        t1, t2 = self.joints[0]["table"], self.joints[1]["table"]
+        e1 = len(self.joints[0]["funcs"])
+        # the sign table of both joints together: root bits low, end bits high
+        self.both_table = [t1[key & ((1 << e1) - 1)] and t2[key >> e1] for key in range(len(t1) * len(t2))]
+        self.end_zero = tuple(tuple(float(x) for x in row) for row in limb.end_zero)
+
+    @staticmethod
+    def _joint(lim):
+        funcs = [([(int(r), int(c), float(w)) for r, c, w in terms], float(const)) for terms, const in lim._functions()]
+        table = [bool(x) for x in lim.sign_table] if funcs else [True]
+        i, j, k = lim.ijk
+        needed = sorted({(r, c) for terms, _ in funcs for r, c, _w in terms} | set(lim.entry_index()))
+        return dict(funcs=funcs, table=table, needed=needed, ijk=(i, j, k), s=lim.s, lower=tuple(float(x) for x in lim.lower),
+                    span=tuple(float(x) for x in lim.span), free=tuple(bool(x) for x in lim.free),
+                    unlimited=lim.unlimited)
+
+
+def _inside(x, lo, span):
+    r = x - lo
+    if r < 0.0:
+        r += TWO_PI
+    return r <= span
+
+
+def _angles(m, jt):
+    """Euler angles within limits (either family) of a 3x3 tuple matrix, or None when neither family is."""
+    i, j, k = jt["ijk"]
+    s = jt["s"]
+    sb = s * m[i][k]
+    sb = 1.0 if sb > 1.0 else -1.0 if sb < -1.0 else sb
+    b = math.asin(sb)
+    a = math.atan2(-s * m[j][k], m[k][k])
+    c = math.atan2(-s * m[i][j], m[i][i])
+    if jt["unlimited"]:
+        return (a, b, c)
+    lo, span, free = jt["lower"], jt["span"], jt["free"]
+    for fam in ((a, b, c), (a + math.pi if a < 0 else a - math.pi, (math.pi - b) if b >= 0 else (-math.pi - b),
+                            c + math.pi if c < 0 else c - math.pi)):
+        if all(free[t] or _inside(fam[t], lo[t], span[t]) for t in range(3)):
+            # report angles the way the batch path does: within [lower, lower + 2pi)
+            return tuple(fam[t] if free[t] else lo[t] + ((fam[t] - lo[t]) % TWO_PI) for t in range(3))
+    return None
+
+
+def _quat(m):
+    """3x3 tuple rotation -> (w, x, y, z) with w >= 0 (Shepperd)."""
+    t = m[0][0] + m[1][1] + m[2][2]
+    if t > max(m[0][0], m[1][1], m[2][2]):
+        r = math.sqrt(1.0 + t) * 0.5
+        f = 0.25 / r
+        q = (r, (m[2][1] - m[1][2]) * f, (m[0][2] - m[2][0]) * f, (m[1][0] - m[0][1]) * f)
+    elif m[0][0] >= m[1][1] and m[0][0] >= m[2][2]:
+        r = math.sqrt(max(1.0 + m[0][0] - m[1][1] - m[2][2], 0.0)) * 0.5
+        f = 0.25 / r
+        q = ((m[2][1] - m[1][2]) * f, r, (m[0][1] + m[1][0]) * f, (m[0][2] + m[2][0]) * f)
+    elif m[1][1] >= m[2][2]:
+        r = math.sqrt(max(1.0 - m[0][0] + m[1][1] - m[2][2], 0.0)) * 0.5
+        f = 0.25 / r
+        q = ((m[0][2] - m[2][0]) * f, (m[0][1] + m[1][0]) * f, r, (m[1][2] + m[2][1]) * f)
+    else:
+        r = math.sqrt(max(1.0 - m[0][0] - m[1][1] + m[2][2], 0.0)) * 0.5
+        f = 0.25 / r
+        q = ((m[1][0] - m[0][1]) * f, (m[0][2] + m[2][0]) * f, (m[1][2] + m[2][1]) * f, r)
+    if q[0] < 0:
+        q = (-q[0], -q[1], -q[2], -q[3])
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+
+
+def _functions(jt, m0, mc, ms, out):
+    """Append (F0, Fc, Fs) of the joint's limit functions to ``out``; m* give entries as m[r][c]."""
+    for terms, const in jt["funcs"]:
+        f0 = fc = fs = 0.0
+        for r, c, w in terms:
+            f0 += w * m0[r][c]
+            fc += w * mc[r][c]
+            fs += w * ms[r][c]
+        out.append((f0 + const, fc, fs))
+
+
+def _key(funcs, psi):
+    c, s = math.cos(psi), math.sin(psi)
+    key = 0
+    for e, (f0, fc, fs) in enumerate(funcs):
+        if f0 + fc * c + fs * s > 0.0:
+            key |= 1 << e
+    return key
+
+
+def solve_one(sl: ScalarLimb, g, goal, swivel):
+    """One target (3,) and optional goal rotation (3, 3) (base frame) -> (q (3, 4), info tuple), or None when
+    the target needs the batch path (no feasible swivel, or an angle to clip onto a limit)."""
+    gx, gy, gz = float(g[0]), float(g[1]), float(g[2])
+    dist = math.sqrt(gx * gx + gy * gy + gz * gz)
+    if dist > _EPS:
+        n = (gx / dist, gy / dist, gz / dist)
+    else:
+        n = sl.rest_dir
+    dc = sl.rmin if dist < sl.rmin else sl.rmax if dist > sl.rmax else dist
+    # hinge
+    if sl.rho < _EPS:
+        theta = min(max(0.0, sl.hlo), sl.hlo + sl.hspan)
+    else:
+        cc = (dc * dc - sl.k0) / (2.0 * sl.rho)
+        w = math.acos(1.0 if cc > 1.0 else -1.0 if cc < -1.0 else cc)
+        if sl.hspan >= TWO_PI:
+            theta = (sl.phi + w + math.pi) % TWO_PI - math.pi
+        else:
+            best = None
+            for cand in (sl.phi + w, sl.phi - w):
+                r = (cand - sl.hlo) % TWO_PI
+                o = 0.0 if r <= sl.hspan else min(r - sl.hspan, TWO_PI - r)
+                if best is None or o < best[0]:
+                    best = (o, r)
+            r = best[1]
+            if r > sl.hspan:
+                r = sl.hspan if r - sl.hspan < TWO_PI - r else 0.0
+            theta = sl.hlo + r
+    ct, st = math.cos(theta), math.sin(theta)
+    d1, d2 = sl.d1, sl.d2
+    p0 = (d1[0] + d2[0], d1[1] + ct * d2[1] - st * d2[2], d1[2] + st * d2[1] + ct * d2[2])
+    pn = math.sqrt(p0[0] * p0[0] + p0[1] * p0[1] + p0[2] * p0[2])
+    a0 = (p0[0] / pn, p0[1] / pn, p0[2] / pn)
+    k = a0[0] * d1[0] + a0[1] * d1[1] + a0[2] * d1[2]
+    b0 = (d1[0] - k * a0[0], d1[1] - k * a0[1], d1[2] - k * a0[2])
+    bn = math.sqrt(b0[0] * b0[0] + b0[1] * b0[1] + b0[2] * b0[2])
+    if bn > _EPS:
+        b0 = (b0[0] / bn, b0[1] / bn, b0[2] / bn)
+    else:  # straight limb: the side the hinge bends to, e_x x a0
+        b0 = (0.0, -a0[2] * sl.bend, a0[1] * sl.bend)
+        bn = math.sqrt(b0[1] * b0[1] + b0[2] * b0[2])
+        b0 = (0.0, b0[1] / bn, b0[2] / bn)
+    c0 = (a0[1] * b0[2] - a0[2] * b0[1], a0[2] * b0[0] - a0[0] * b0[2], a0[0] * b0[1] - a0[1] * b0[0])
+    u = None
+    for ax in (sl.p, sl.f):
+        k = n[0] * ax[0] + n[1] * ax[1] + n[2] * ax[2]
+        uu = (ax[0] - k * n[0], ax[1] - k * n[1], ax[2] - k * n[2])
+        un = math.sqrt(uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2])
+        if un > _EPS:
+            u = (uu[0] / un, uu[1] / un, uu[2] / un)
+            break
+    wv = (n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0])
+    r0 = [[n[i] * a0[j] + u[i] * b0[j] + wv[i] * c0[j] for j in range(3)] for i in range(3)]
+    nr = [n[0] * r0[0][j] + n[1] * r0[1][j] + n[2] * r0[2][j] for j in range(3)]
+    A = [[n[i] * nr[j] for j in range(3)] for i in range(3)]
+    B = [[r0[i][j] - A[i][j] for j in range(3)] for i in range(3)]
+    s = sl.side
+    C = [[0.0] * 3 for _ in range(3)]
+    for j in range(3):
+        x, y, z = r0[0][j], r0[1][j], r0[2][j]
+        C[0][j] = s * (n[1] * z - n[2] * y)
+        C[1][j] = s * (n[2] * x - n[0] * z)
+        C[2][j] = s * (n[0] * y - n[1] * x)
+
+    def end_family(X, needed=None):
+        # (X Rh)^T G, entry (r, c) = column r of X Rh dotted with column c of G; only ``needed`` entries if given
+        cols = ((X[0][0], X[1][0], X[2][0]),
+                (ct * X[0][1] + st * X[0][2], ct * X[1][1] + st * X[1][2], ct * X[2][1] + st * X[2][2]),
+                (ct * X[0][2] - st * X[0][1], ct * X[1][2] - st * X[1][1], ct * X[2][2] - st * X[2][1]))
+        if needed is None:
+            needed = _ALL
+        m = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
+        for r, c in needed:
+            p = cols[r]
+            m[r][c] = p[0] * goal[0][c] + p[1] * goal[1][c] + p[2] * goal[2][c]
+        return m
+
+    root, end = sl.joints
+    funcs = []
+    _functions(root, A, B, C, funcs)
+    table = root["table"]
+    if goal is not None:
+        nd = end["needed"]
+        E0, Ec, Es = end_family(A, nd), end_family(B, nd), end_family(C, nd)
+        _functions(end, E0, Ec, Es, funcs)
+        table = sl.both_table
+    psi = _pick(funcs, table, swivel)
+    if psi is None:
+        return None
+    cp, sp = math.cos(psi), math.sin(psi)
+    R1 = [[A[i][j] + cp * B[i][j] + sp * C[i][j] for j in range(3)] for i in range(3)]
+    if goal is not None:
+        R2 = end_family(R1)
+    else:
+        R2 = sl.end_zero
+    ang1 = _angles(R1, root)
+    ang2 = _angles(R2, end)
+    if ang1 is None or ang2 is None:
+        return None
+    rh = ((1.0, 0.0, 0.0), (0.0, ct, -st), (0.0, st, ct))
+    q = (_quat(R1), _quat(rh), _quat(R2))
+    ex = R1[0][0] * p0[0] + R1[0][1] * p0[1] + R1[0][2] * p0[2] - gx
+    ey = R1[1][0] * p0[0] + R1[1][1] * p0[1] + R1[1][2] * p0[2] - gy
+    ez = R1[2][0] * p0[0] + R1[2][1] * p0[1] + R1[2][2] * p0[2] - gz
+    ori = 0.0
+    if goal is not None:
+        # end rotation R1 Rh R2 against the goal: the angle of goal^T (R1 Rh) R2
+        P = [(R1[i][0], ct * R1[i][1] + st * R1[i][2], ct * R1[i][2] - st * R1[i][1]) for i in range(3)]
+        M = [(p[0] * R2[0][0] + p[1] * R2[1][0] + p[2] * R2[2][0], p[0] * R2[0][1] + p[1] * R2[1][1] + p[2] * R2[2][1],
+              p[0] * R2[0][2] + p[1] * R2[1][2] + p[2] * R2[2][2]) for p in P]
+        g0, g1, g2 = goal
+
+        def rel(i, j):
+            return g0[i] * M[0][j] + g1[i] * M[1][j] + g2[i] * M[2][j]
+        sx, sy, sz = rel(2, 1) - rel(1, 2), rel(0, 2) - rel(2, 0), rel(1, 0) - rel(0, 1)
+        ori = math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), rel(0, 0) + rel(1, 1) + rel(2, 2) - 1.0)
+    reached = sl.rmin - 1e-12 <= dist <= sl.rmax + 1e-12
+    angles = (ang1, (theta, 0.0, 0.0), ang2)
+    return q, (reached, abs(dist - dc), True, psi, angles, math.sqrt(ex * ex + ey * ey + ez * ez), ori)
+
+
+def _pick(funcs, table, swivel):
+    """The swivel rule of :func:`.swivel.choose_swivel` for one target; None when nothing is feasible."""
+    roots = []
+    for e, (f0, fc, fs) in enumerate(funcs):
+        r = math.hypot(fc, fs)
+        if r > 1e-14 and abs(f0) <= r:
+            d = math.atan2(fs, fc)
+            w = math.acos(-f0 / r)
+            for x in (d + w, d - w):
+                if x > math.pi:
+                    x -= TWO_PI
+                elif x < -math.pi:
+                    x += TWO_PI
+                roots.append((x, 1 << e))
+    if swivel is not None:
+        req = (float(swivel) + math.pi) % TWO_PI - math.pi
+        if table[_key(funcs, req)]:
+            return req
+    if not roots:
+        return (0.0 if swivel is None else req) if table[_key(funcs, 0.0)] else None
+    roots.sort()
+    m = len(roots)
+    starts = [r[0] for r in roots]
+    lengths = [b - a for a, b in zip(starts, starts[1:])]
+    lengths.append(starts[0] + TWO_PI - starts[-1])
+    ref = lengths.index(max(lengths))
+    key_ref = _key(funcs, starts[ref] + 0.5 * lengths[ref])
+    prefix, acc = [0], 0
+    for r in roots[1:]:
+        acc ^= r[1]
+        prefix.append(acc)
+    base = key_ref ^ prefix[ref]
+    # arcs below _ARC (coincident roots, e.g. the two limits of a half-turn range) neither break nor extend a run
+    feas = [table[p ^ base] if ln > _ARC else None for p, ln in zip(prefix, lengths)]
+    if False not in feas:
+        return 0.0 if swivel is None else req
+    # runs of feasible arcs around the circle, starting after an infeasible one
+    k = feas.index(False) + 1
+    runs, cur_start, cur_len = [], None, 0.0
+    for f, st, ln in zip(feas[k:] + feas[:k], starts[k:] + starts[:k], lengths[k:] + lengths[:k]):
+        if f is None:
+            continue
+        if f:
+            if cur_start is None:
+                cur_start, cur_len = st, 0.0
+            cur_len += ln
+        elif cur_start is not None:
+            runs.append((cur_start, cur_len))
+            cur_start = None
+    if cur_start is not None:
+        runs.append((cur_start, cur_len))
+    runs = [r for r in runs if r[1] > 0]
+    if not runs:
+        return None
+    if swivel is None:
+        st, ln = max(runs, key=lambda r: r[1])
+        x = st + 0.5 * ln
+        return (x + math.pi) % TWO_PI - math.pi
+    best = None
+    for st, ln in runs:
+        for edge in (st, st + ln):
+            d = abs((req - edge + math.pi) % TWO_PI - math.pi)
+            if best is None or d < best[0]:
+                best = (d, edge)
+    return (best[1] + math.pi) % TWO_PI - math.pi
