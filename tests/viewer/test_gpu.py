@@ -86,3 +86,23 @@ def test_a_frame_is_lit_and_stands_on_the_grid(ctx, skin, skeleton):
     floor[: size[1] // 2] = False            # below the horizon, around the body: grid lines vary the floor
     assert img[floor].astype(float).std() > 5
     assert np.any(np.abs(img.astype(int) - bare.astype(int)).sum(axis=2) > 30)  # overlays and floor drawn
+
+
+def test_a_trajectory_running_behind_the_camera_still_draws_its_visible_part(ctx, skin, skeleton):
+    from viewer.camera import OrbitCamera
+    from viewer.renderer import FrameState, Lines
+    cam = OrbitCamera(np.array([0.0, 0.9, 0.0]), distance=3.0, azimuth=0.0, elevation=0.0)
+    # a straight path along +Z from behind the body to 2 m past the camera, split in 40 segments
+    z = np.linspace(-1.0, 5.0, 41)
+    path = np.stack([np.full_like(z, 0.3), np.full_like(z, 0.6), z], axis=1)
+    seg = Lines(np.stack([path[:-1], path[1:]], axis=1), np.array([1.0, 0.0, 0.0, 1.0]), 3.0, on_top=True)
+    r = Renderer(skin, (160, 120), ctx=ctx)
+    try:
+        img = r.render(FrameState(skin.matrices(skeleton, Clip.rest(skeleton).rotations)[0], None, [seg],
+                                  draw_skin=False), cam, floor=False)
+    finally:
+        r.release()
+    red = (img[..., 0] > 200) & (img[..., 1] < 80) & (img[..., 2] < 80)
+    assert red.sum() > 60                       # the part in front of the camera is drawn
+    rows = np.flatnonzero(red.any(axis=1))
+    assert rows.max() > 100                     # reaching towards the bottom edge, where it passes the camera
