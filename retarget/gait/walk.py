@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rig import Clip, Skeleton, humanoid
-from rig.rotation import axis_matrix, matrix_to_quat, quat_slerp, quat_to_matrix
+from rig.rotation import axis_matrix, axis_quat, matrix_to_quat, quat_identity, quat_mul, quat_slerp, quat_to_matrix
 
 from ..errors import RetargetError
 from ..ik import Limb
@@ -111,9 +111,11 @@ class Walker:
         lift_frames = {leg: np.clip(np.round(plan.of_leg(leg)[0] * rate).astype(int), 0, nf - 1) for leg in LEGS}
         if det.flat_foot:
             lift_pitch = {leg: np.zeros(int(np.sum(plan.leg == leg))) for leg in LEGS}
+        lead = None
         for final in (False, True):
             feet = {leg: self._foot(plan, leg, t, det, path, lift_pitch[leg], w_all[plan.leg == leg]) for leg in LEGS}
-            pel = self._pelvis(plan, t, det, path, feet)
+            pel = self._pelvis(plan, t, det, path, feet, lead)
+            lead = pel["lead"]
             if final or det.flat_foot:
                 break
             for leg in LEGS:
@@ -156,7 +158,7 @@ class Walker:
         return {"phase": ph, "pitch": pitch, "distance": dist, "height": height, "ankle": ankle, "rot": rot,
                 "swings": swings}
 
-    def _pelvis(self, plan, t, det, path, feet):
+    def _pelvis(self, plan, t, det, path, feet, lead=None):
         tm = plan.timing
         nf = len(t)
         # lead (front ankle ahead of the pelvis at each strike): the one that lets the pelvis ride highest
@@ -171,15 +173,20 @@ class Walker:
         else:
             lat = dt.zmp_lateral_displacement(plan, t, abs(self.feet[LEFT].ankle[0] - self.root[0]),
                                               det.zmp_lateral, self.com_height, self.rate)
-        if det.lead_fraction is None:
-            cand = s0[None] - leads[:, None] * g[None]
-            ymax = self._ymax(path, cand, yaw, roll, lat, det, feet)[0]
-            steady = slice(int(0.3 * nf), int(0.7 * nf) + 1)
-            lead = leads[int(np.argmax(ymax[:, steady].min(axis=1)))]
+        if lead is not None:
+            pass
+        elif det.lead_fraction is None:
+            # searched on every few frames of the middle of the walk (the steady gait decides it)
+            k = np.arange(int(0.3 * nf), int(0.7 * nf) + 1, max(1, int(round(0.02 * self.rate))))
+            cand = s0[None, k] - leads[:, None] * g[None, k]
+            sub = {leg: {"ankle": feet[leg]["ankle"][k], "state": feet[leg]["phase"].state[k]} for leg in LEGS}
+            ymax = self._ymax(path, cand, yaw[k], roll[k], lat[k], det, sub, rotations=False)[0]
+            lead = leads[int(np.argmax(ymax.min(axis=1)))]
         else:
             lead = det.lead_fraction * unit
         s_p = s0 - lead * g
-        ymax, root0, r_root = self._ymax(path, s_p[None], yaw, roll, lat, det, feet)
+        sub = {leg: {"ankle": feet[leg]["ankle"], "state": feet[leg]["phase"].state} for leg in LEGS}
+        ymax, root0, r_root = self._ymax(path, s_p[None], yaw, roll, lat, det, sub)
         y = self._pelvis_height(plan, t, det, feet, ymax[0], root0[0], r_root[0])
         root = root0[0].copy()
         root[:, 1] = y
@@ -188,26 +195,39 @@ class Walker:
         base[:, :3, 3] = root + np.einsum("fij,j->fi", r_root[0], self.sacro_offset)
         base[:, 3, 3] = 1.0
         return {"root": root, "r_root": r_root[0], "base": base, "distance": s_p, "yaw": yaw, "roll": roll,
+                "heading": path.heading(s_p),
                 "lateral": lat, "lead": lead, "ymax": ymax[0]}
 
-    def _ymax(self, path, s_p, yaw, roll, lat, det, feet):
+    def _ymax(self, path, s_p, yaw, roll, lat, det, feet, rotations: bool = True):
         """For candidate pelvis distance curves (C, F): the highest root (C, F) both legs reach, the root at
-        height 0 (C, F, 3) and the root rotations (C, F, 3, 3)."""
+        height 0 (C, F, 3) and (with ``rotations``) the root rotations (C, F, 3, 3). ``feet``: per leg the ankle
+        targets (F, 3) and phase states (F,)."""
         psi = path.heading(s_p)
-        r_root = axis_matrix(1, psi + yaw) @ axis_matrix(2, roll) @ axis_matrix(0, det.pelvis_pitch)
         c, s = np.cos(psi), np.sin(psi)
         g = path.point(s_p, 0.0, 0.0)
         rz = self.root[2]
         root0 = g + np.stack([c * lat + s * rz, np.zeros_like(c), -s * lat + c * rz], -1)
+        r_root = None
+        if rotations:
+            r_root = axis_matrix(1, psi + yaw) @ axis_matrix(2, roll) @ axis_matrix(0, det.pelvis_pitch)
+        cy, sy = np.cos(psi + yaw), np.sin(psi + yaw)
+        cr, sr = np.cos(roll), np.sin(roll)
+        cp, sp = np.cos(det.pelvis_pitch), np.sin(det.pelvis_pitch)
         ymax = np.full(s_p.shape, np.inf)
         for leg in LEGS:
-            hip0 = root0 + np.einsum("cfij,j->cfi", r_root, self.hip_offset[leg])
-            d = feet[leg]["ankle"] - hip0
-            h2 = d[..., 0] ** 2 + d[..., 2] ** 2
-            swing = feet[leg]["phase"].state == SWING
+            h = self.hip_offset[leg]
+            # R_y(psi + yaw) R_z(roll) R_x(pitch) h, written out: the search runs it for many candidates
+            x1, y1, z1 = h[0], cp * h[1] - sp * h[2], sp * h[1] + cp * h[2]
+            x2, y2 = cr * x1 - sr * y1, sr * x1 + cr * y1
+            hx, hz = cy * x2 + sy * z1, -sy * x2 + cy * z1
+            a = feet[leg]["ankle"]
+            dx, dz = a[:, 0] - root0[..., 0] - hx, a[:, 2] - root0[..., 2] - hz
+            dy = a[:, 1] - y2
+            h2 = dx * dx + dz * dz
             # a swinging leg may straighten fully (terminal swing); a stance leg keeps a little bend
-            r = np.where(swing, self.reach(leg, 0.0), self.reach(leg, det.heel_strike_knee_flexion))
-            yl = np.where(h2 < r * r, d[..., 1] + np.sqrt(np.maximum(r * r - h2, 0.0)), d[..., 1])
+            r = np.where(feet[leg]["state"] == SWING, self.reach(leg, 0.0),
+                         self.reach(leg, det.heel_strike_knee_flexion))
+            yl = np.where(h2 < r * r, dy + np.sqrt(np.maximum(r * r - h2, 0.0)), dy)
             ymax = np.minimum(ymax, yl)
         return ymax, root0, r_root
 
@@ -280,8 +300,9 @@ class Walker:
     def _assemble(self, plan, t, rate, det, path, feet, pel):
         sk = self.skeleton
         nf = len(t)
-        rot = np.broadcast_to(np.eye(3), (nf, len(sk), 3, 3)).copy()
-        rot[:, 0] = pel["r_root"]
+        rot = quat_identity(nf, len(sk))
+        rot[:, 0] = quat_mul(quat_mul(axis_quat(1, pel["heading"] + pel["yaw"]), axis_quat(2, pel["roll"])),
+                             axis_quat(0, np.full(nf, det.pelvis_pitch)))
         ok = np.zeros((nf, 2), bool)
         curves = {"t": t, "pelvis": pel["root"], "pelvis_distance": pel["distance"], "pelvic_rotation": pel["yaw"],
                   "pelvic_tilt": pel["roll"], "lateral": pel["lateral"]}
@@ -289,20 +310,20 @@ class Walker:
             f = feet[leg]
             q, ok[:, leg] = self._solve_leg(leg, f, feet, pel)
             names = LEGS[leg]
-            m = quat_to_matrix(q)
             # mid-swing the ankle goes back to neutral in joint space (keyframed, seed 7.4.1) instead of holding a
             # ground-frame pitch; at lift-off and strike it meets the ground-frame foot again. Early in the swing a
             # neutral ankle under a shank still leaning back would stub the toe: take the most neutral blend
             # that keeps the foot above the ground.
-            m[:, 2] = self._swing_ankle(leg, f, pel, q)
+            q[:, 2] = self._swing_ankle(leg, f, pel, q)
             for k in range(3):
-                rot[:, self.idx[names[k]]] = m[:, k]
-            rot[:, self.idx[names[3]]] = axis_matrix(0, -np.maximum(f["pitch"], 0.0))  # toes stay flat
+                rot[:, self.idx[names[k]]] = q[:, k]
+            if self.actuated is None or names[3] in self.actuated:
+                rot[:, self.idx[names[3]]] = axis_quat(0, -np.maximum(f["pitch"], 0.0))  # toes stay flat
             side = "l" if leg == LEFT else "r"
             curves.update({f"{side}_ankle_distance": f["distance"], f"{side}_ankle_height": f["height"],
                            f"{side}_pitch": f["pitch"], f"{side}_state": f["phase"].state, f"{side}_ankle": f["ankle"]})
         self._upper_body(rot, plan, t, det, pel["yaw"], pel["roll"])
-        clip = Clip(sk, matrix_to_quat(rot), pel["root"], rate, meta={"generator": "retarget.gait.walk"})
+        clip = Clip(sk, rot, pel["root"], rate, meta={"generator": "retarget.gait.walk"})
         return WalkResult(clip, plan.timing, plan, det, path, curves, ok)
 
     def _solve_leg(self, leg, f, feet, pel):
@@ -329,28 +350,37 @@ class Walker:
         return q, ok
 
     def _swing_ankle(self, leg, f, pel, q):
-        """Ankle local rotations (F, 3, 3): the IK's ground-frame foot in stance, blended toward neutral in swing."""
+        """Ankle local rotations (F, 4): the IK's ground-frame foot in stance, blended toward neutral in swing."""
         ph = f["phase"]
-        bump = np.where(ph.state == SWING, np.sin(np.pi * ph.u) ** 2, 0.0)
-        shank = self.limbs[leg].forward_transforms(q, pel["base"])[:, 1, :3, :3]
+        out = q[:, 2].copy()
+        sw = np.flatnonzero(ph.state == SWING)
+        if len(sw) == 0:
+            return out
+        bump = np.sin(np.pi * ph.u[sw]) ** 2
+        qs = q[sw]
+        shank_y = self.limbs[leg].forward_transforms(qs, pel["base"][sw])[:, 1, 1, :3]  # the shank's up row
         foot = self.feet[leg]
         toe_rel = foot.toe - foot.ball
         ball_rel, heel_rel = foot.ball - foot.ankle, foot.heel - foot.ankle
-        toe_rot = axis_matrix(0, -np.maximum(f["pitch"], 0.0))
+        toe_rot = axis_matrix(0, -np.maximum(f["pitch"][sw], 0.0))
+        ay = f["ankle"][sw, 1] - self.ground
         clearance = 0.02 * self.leg_length
-        shares = np.linspace(0.0, 1.0, 9)
-        feasible = np.zeros(len(bump))
-        for share in shares[1:]:  # the most neutral blend that keeps toes, ball and heel clear of the ground
-            r = quat_to_matrix(quat_slerp(q[:, 2], np.array([1.0, 0.0, 0.0, 0.0]), bump * share))
-            world = shank @ r
-            ball = f["ankle"] + np.einsum("fij,j->fi", world, ball_rel)
-            toe = ball + np.einsum("fij,j->fi", world @ toe_rot, toe_rel)
-            heel = f["ankle"] + np.einsum("fij,j->fi", world, heel_rel)
-            low = np.minimum(np.minimum(toe[:, 1], heel[:, 1]), ball[:, 1]) - self.ground
+        neutral = np.array([1.0, 0.0, 0.0, 0.0])
+        feasible = np.zeros(len(sw))
+        for share in np.linspace(0.0, 1.0, 6)[1:]:  # the most neutral blend that keeps the foot clear of the ground
+            r = quat_to_matrix(quat_slerp(qs[:, 2], neutral, bump * share))
+            row = np.einsum("fj,fjk->fk", shank_y, r)  # world height row of the foot
+            ball = ay + row @ ball_rel
+            toe = ball + np.einsum("fk,fkl,l->f", row, toe_rot, toe_rel)
+            heel = ay + row @ heel_rel
+            low = np.minimum(np.minimum(toe, heel), ball)
             feasible = np.where(low >= clearance, share, feasible)
+        full = np.zeros(len(q))
+        full[sw] = feasible
         # a smooth share that never exceeds the feasible one (erode, then average over the same window)
-        share = -smooth_upper(-feasible, max(1, int(round(0.04 * self.rate))))
-        return quat_to_matrix(quat_slerp(q[:, 2], np.array([1.0, 0.0, 0.0, 0.0]), bump * share))
+        share = -smooth_upper(-full, max(1, int(round(0.04 * self.rate))))[sw]
+        out[sw] = quat_slerp(qs[:, 2], neutral, bump * share)
+        return out
 
     def _place_foot(self, path: Path, ph: LegPhase, foot: FootGeometry, dist, height, pitch):
         """World ankle positions (F, 3) and foot orientations (F, 3, 3) from the ankle's path distance and height.
@@ -372,13 +402,14 @@ class Walker:
         i = self.idx
         k = det.trunk_counter_rotation
         if i["vl5"] is not None:
-            rot[:, i["vl5"]] = axis_matrix(0, -det.pelvis_pitch) @ axis_matrix(2, -roll) @ axis_matrix(1, -k * yaw)
+            rot[:, i["vl5"]] = quat_mul(quat_mul(axis_quat(0, np.full(len(t), -det.pelvis_pitch)), axis_quat(2, -roll)),
+                                        axis_quat(1, -k * yaw))
         if i["skullbase"] is not None:
-            rot[:, i["skullbase"]] = axis_matrix(1, -(1.0 - k) * yaw)
+            rot[:, i["skullbase"]] = axis_quat(1, -(1.0 - k) * yaw)
         arms = dt.arm_swing(plan, t, det)
         for name, ang in arms.items():
             if i[name] is not None:
-                rot[:, i[name]] = axis_matrix(0, ang)
+                rot[:, i[name]] = axis_quat(0, ang)
 
 
 def walk(*, height: float = 1.75, skeleton: Skeleton | None = None, speed=None, step_length=None, cadence=None,
