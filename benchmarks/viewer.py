@@ -1,6 +1,7 @@
 """Skin preview speed: frames/s of 640x480 offscreen frames (EGL) for the default skin (~17k vertices) and a
 40k-vertex skin, skinning in the vertex shader (GPU) against skinning in numpy and uploading the mesh each frame
-(the baseline, measured in the same run). Prints one JSON object.
+(the baseline, measured in the same run). Prints one JSON object;
+``bare_draw_no_msaa_no_floor`` repeats both without MSAA, floor and shadow, where skinning is a larger share.
 
     .venv/bin/python benchmarks/viewer.py [--frames N]
 """
@@ -18,7 +19,6 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from rig import Clip, humanoid  # noqa: E402
-from rig.rotation import quat_from_euler  # noqa: E402
 from rig.skin_default import default_skin  # noqa: E402
 from rig.skinning import lbs  # noqa: E402
 from viewer.context import create_context, renderer_string  # noqa: E402
@@ -36,14 +36,16 @@ def motion(skel, frames=30):
     return Clip.from_euler(skel, e, "XYZ", rate=30)
 
 
-def bench(skin, clip, ctx, n, size=(640, 480)):
+def bench(skin, clip, ctx, n, size=(640, 480), samples=4, floor=True):
+    """Frames/s drawing ``skin`` as `marionette render` does (MSAA, floor and shadow; ``samples``=0 and
+    ``floor``=False give the bare skinned draw)."""
     scene = ClipScene(skin, clip, layers=("skin",))
-    r = Renderer(skin, size, ctx=ctx)
+    r = Renderer(skin, size, ctx=ctx, samples=samples, cull=True)
     frames = [scene.frame(i, size[0] / size[1]) for i in range(len(scene))]
-    r.render(*frames[0])  # warm up (shader compile, first allocation)
+    r.render(*frames[0], floor=floor)  # warm up (shader compile, first allocation)
     t0 = time.perf_counter()
     for i in range(n):
-        r.render(*frames[i % len(frames)])
+        r.render(*frames[i % len(frames)], floor=floor)
     gpu = n / (time.perf_counter() - t0)
     # baseline: numpy LBS of every vertex, then the mesh uploaded and drawn with identity bones
     eye = np.broadcast_to(np.eye(4), (len(skin.skeleton), 4, 4))
@@ -57,7 +59,7 @@ def bench(skin, clip, ctx, n, size=(640, 480)):
         pos, nrm = lbs(skin.vertices, skin.joints, skin.weights, state.matrices, normals)
         skin_s += time.perf_counter() - a
         r.set_vertices(pos, nrm)
-        r.render(FrameState(eye), cam)
+        r.render(FrameState(eye), cam, floor=floor)
     cpu = n / (time.perf_counter() - t0)
     r.set_vertices(skin.vertices, normals)
     # skinning alone: vertex shader with transform feedback against numpy
@@ -90,7 +92,10 @@ def main():
            "baseline": "numpy LBS on the CPU + mesh upload each frame, same renderer, same run",
            "default_skin_build_s": round(build, 3),
            "default_skin": bench(default, clip, ctx, args.frames),
-           "skin_40k": bench(dense, clip, ctx, args.frames)}
+           "skin_40k": bench(dense, clip, ctx, args.frames),
+           "bare_draw_no_msaa_no_floor": {"default_skin": bench(default, clip, ctx, args.frames, samples=0,
+                                                                floor=False),
+                                          "skin_40k": bench(dense, clip, ctx, args.frames, samples=0, floor=False)}}
     print(json.dumps(out, indent=2))
 
 

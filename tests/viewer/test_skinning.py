@@ -71,3 +71,19 @@ def test_scaled_bones_are_refused_by_dual_quaternion_skinning(skin, skeleton):
     m[..., :3, :3] *= 1.5
     with pytest.raises(RigError, match="rigid"):
         dqs(skin.vertices, skin.joints, skin.weights, m)
+
+
+def test_a_finer_skeletons_skin_follows_a_coarser_clip_by_joint_names(skeleton):
+    """An LOA 2 body driven by an LOA 1 clip: the joints both have land where the clip's FK puts them."""
+    from rig import humanoid
+    from rig.skin_default import default_skin
+    fine = default_skin(humanoid(2), vertices=3000)
+    clip = posed_clip(skeleton, frames=3)
+    m = fine.matrices(skeleton, clip.rotations, clip.root_position)
+    joints = (m @ np.linalg.inv(fine.inverse_bind))[..., :3, 3]
+    fk = clip.positions()
+    shared = [n for n in skeleton.names if n in fine.skeleton]
+    assert len(shared) == len(skeleton)
+    got = joints[:, [fine.skeleton.index(n) for n in shared]]
+    want = fk[:, [skeleton.index(n) for n in shared]]
+    assert np.abs(got - want).max() < 1e-9
