@@ -27,6 +27,9 @@ from .servo import CONTROL_PERIOD, SimServo
 from .wire import Wire
 
 
+PACKET_TIMEOUT = 0.01   # s (wire clock) after which a half-received packet is dropped (unverified; servos use ~ms)
+
+
 def parse_ids(spec) -> list[int]:
     """``"1-20"``, ``"1,3,5-7"``, an int or an iterable of ints -> sorted list of IDs (0..252)."""
     if isinstance(spec, int):
@@ -86,6 +89,7 @@ class SimBus:
         self.servos: list[SimServo] = []
         self.unplugged: set[int] = set()       # indexes into self.servos
         self._rx = bytearray()
+        self._rx_since = 0.0
         self._index: dict[int, list[SimServo]] | None = None
         self._stepped = -float("inf")
         self.stats = {"packets": 0, "replies": 0, "noise_bytes": 0, "dropped": 0, "corrupted": 0, "late": 0,
@@ -182,10 +186,19 @@ class SimBus:
         passes the time it saw them, so its own latency does not lengthen the modelled wire time.
         """
         with self.lock:
+            now = self.wire.clock()
+            if self._rx and now - self._rx_since > PACKET_TIMEOUT:
+                # Servos drop a packet that stops arriving half-way (a length byte hit by noise would otherwise
+                # swallow every packet after it).
+                self.stats["noise_bytes"] += len(self._rx)
+                self._rx.clear()
+            if not self._rx:
+                self._rx_since = now
             self._rx += data
             frames, used, skipped = self._split(self._rx)
             if used:
                 del self._rx[:used]
+                self._rx_since = now
             self.stats["noise_bytes"] += skipped
             if not frames:
                 return len(data)

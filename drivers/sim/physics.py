@@ -12,7 +12,8 @@ import math
 import struct
 
 CONTROL_PERIOD = 1e-3      # s; real servos run their loop at ~1 kHz, so finer updates would show nothing new
-MAX_SUBSTEP = 2e-3         # s; integration step when a long time has passed
+MAX_SUBSTEP = 2e-3         # s; integration step of the trapezoidal profile when a long time has passed ...
+MAX_SUBSTEPS = 200         # ... but no more steps than this per update (long fake-clock jumps stay cheap)
 FIRST_ORDER_TAU = 0.03     # s; time constant of the response with no motion profile (unverified, looks right)
 AMBIENT = 25.0             # degC
 THERMAL_TAU = 60.0         # s; winding-to-ambient time constant (unverified)
@@ -131,21 +132,23 @@ class ServoPhysics:
         self.vel = goal if ramp < dt else v0 + a * dt
 
     def _move(self, dt: float, vmax: float, amax: float, frac: float) -> None:
-        """Integrate position control over ``dt`` s: trapezoid (finite ``amax``) or first order; ``frac`` is the
+        """Position control over ``dt`` s: first order (no acceleration limit) or trapezoid; ``frac`` is the
         external torque as a fraction of stall, which slows motion against it along the torque-speed line."""
-        n = max(1, min(5000, math.ceil(dt / MAX_SUBSTEP)))
+        target, x = self.target, self.shaft
+        err = target - x
+        drag = max(0.0, 1.0 - abs(frac)) if frac * err < 0 else 1.0
+        if amax == math.inf:
+            self._first_order(dt, vmax * drag, drag)
+            return
+        # Trapezoid: integrate, but never more than MAX_SUBSTEPS steps, so a test that jumps its clock by
+        # seconds costs milliseconds (a real control loop steps every ~1 ms and takes one step).
+        n = max(1, min(MAX_SUBSTEPS, math.ceil(dt / MAX_SUBSTEP)))
         h = dt / n
-        target, x, vel = self.target, self.shaft, self.vel
-        drag = max(0.0, 1.0 - abs(frac))
+        vel = self.vel
         for _ in range(n):
             err = target - x
-            if amax == math.inf:
-                v = max(-vmax, min(vmax, err / FIRST_ORDER_TAU))
-            else:
-                vd = math.copysign(min(vmax, math.sqrt(2.0 * amax * abs(err))), err)
-                v = vel + max(-amax * h, min(amax * h, vd - vel))
-            if v and frac * v < 0:
-                v *= drag
+            vd = math.copysign(min(vmax, math.sqrt(2.0 * amax * abs(err))), err)
+            v = (vel + max(-amax * h, min(amax * h, vd - vel))) * drag
             vel = v
             nxt = x + v * h
             if (target - nxt) * err <= 0:      # would pass the goal: arrive instead
@@ -154,6 +157,30 @@ class ServoPhysics:
             if vel == 0.0 and x == target:
                 break
         self.shaft, self.vel = x, vel
+
+    def _first_order(self, dt: float, vmax: float, drag: float) -> None:
+        """Exact solution of v = clip((goal - x) / tau, +-vmax): a cruise at vmax, then an exponential approach."""
+        tau = FIRST_ORDER_TAU / drag if drag > 0 else math.inf
+        err = self.target - self.shaft
+        sign = 1.0 if err > 0 else -1.0
+        left = dt
+        if vmax <= 0 or tau == math.inf:
+            self.vel = 0.0
+            return
+        if abs(err) > vmax * tau:                  # saturated: cruise until within vmax * tau of the goal
+            t_sat = (abs(err) - vmax * tau) / vmax
+            if t_sat >= left:
+                self.shaft += sign * vmax * left
+                self.vel = sign * vmax
+                return
+            self.shaft += sign * (abs(err) - vmax * tau)
+            left -= t_sat
+            err = self.target - self.shaft
+        err *= math.exp(-left / tau)
+        if abs(err) < 1e-3:                        # well inside a tick: arrived
+            self.shaft, self.vel = self.target, 0.0
+        else:
+            self.shaft, self.vel = self.target - err, err / tau
 
     def _present(self, volts: float | None = None) -> None:
         """Write the Present registers from the physical state."""

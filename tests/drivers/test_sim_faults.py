@@ -175,3 +175,16 @@ def test_faults_and_timing_from_a_url():
         assert bus.wire.timing and [s.id for s in bus.servos] == [1, 2, 3, 4, 5, 6]
     finally:
         sim.forget(url)
+
+
+def test_a_packet_with_a_corrupted_length_is_dropped_after_the_packet_timeout():
+    wire = Clock()
+    bus = SimBus("dynamixel2", "xl430-w250", "1", wire_clock=wire)
+    bad = bytearray(dx.ping(1))
+    bad[6] = 0x01                                    # LEN_H: now promises 256 more bytes
+    bus.write(bytes(bad))
+    bus.write(dx.ping(1))
+    assert bus.read() == b""                         # still waiting for the long packet
+    wire.t = 0.02
+    bus.write(dx.ping(1))
+    assert dx.decode_status(bus.read()).id == 1

@@ -24,6 +24,15 @@ def clock():
     return Clock()
 
 
+@pytest.fixture(autouse=True)
+def patient_sdk(monkeypatch):
+    """The SDKs time out after 2 x LATENCY_TIMER + 2 ms (34 ms), sized for a USB adapter. Here the serving thread
+    shares the process (and a loaded 2-core machine) with the busy-polling SDK and can miss that by a scheduling
+    slice; nothing in this file expects a timeout, so give them the headroom of a slower adapter."""
+    monkeypatch.setattr(dxl.port_handler, "LATENCY_TIMER", 100)
+    monkeypatch.setattr(scs.port_handler, "LATENCY_TIMER", 100)
+
+
 @pytest.fixture(params=["url", "pty"])
 def dxl_port(request, clock):
     """(PortHandler, SimBus) for 20 XL430s on a fake physics clock, through a URL or a pty."""
