@@ -27,6 +27,8 @@ from .srs import SRSChain, at, hinge_matrix
 from .swivel import choose_swivel
 
 _FREE = (np.full(3, -np.pi), np.full(3, np.pi))
+#: rows solved at a time: large enough to amortise numpy's per-call cost, small enough to stay in cache
+CHUNK = 8192
 
 
 @dataclass
@@ -111,12 +113,14 @@ class Limb:
                         middle joint points when the limb bends at mid-range with no twist (knees forward, elbows
                         back), which mirrors between left and right limbs
     side                +1 left, -1 right; default from the name prefix (l_/r_) or the side of the body
+    workers             threads for batches above :data:`CHUNK` targets (numpy releases the GIL in its loops)
     """
 
     def __init__(self, skeleton: Skeleton, root: str, middle: str, end: str, *, orders=("XZY", "XZY"),
                  root_limits=None, end_limits=None, hinge_limits=None, limits: bool = True, projection=None,
-                 side: float | None = None):
+                 side: float | None = None, workers: int = 1):
         self.skeleton = skeleton
+        self.workers = int(workers)
         self.joints = [skeleton.index(root), skeleton.index(middle), skeleton.index(end)]
         r, m, e = self.joints
         self.names = [skeleton.names[j] for j in self.joints]
@@ -191,12 +195,44 @@ class Limb:
             out = self._solve_fast(t, orientations, swivel)
             if out is not None:
                 return out
-        pb = self._problem(t.reshape(-1, 3), orientations, aim, axis, reference, base)
+        g = t.reshape(-1, 3)
+        n = g.shape[0]
+        if n <= CHUNK:
+            q, info = self._solve_batch(g, orientations, aim, axis, swivel, reference, base)
+            return (q[0], info.squeeze()) if single else (q, info)
+        # big batches go through in cache-sized chunks (numpy's temporaries of 10^5 rows spill out of cache);
+        # chunks may run on threads, numpy releases the GIL inside its loops
+        def rows(a, item_ndim):  # a per-target array (sliced per chunk), or one value for all (passed whole)
+            return a is not None and np.ndim(a) > item_ndim and np.shape(a)[0] == n
+
+        args = [orientations, aim, reference, base, swivel]
+        o_item = 1 if orientations is not None and np.shape(orientations)[-1] == 4 else 2
+        per_row = [rows(orientations, o_item), rows(aim, 1), rows(reference, 1), rows(base, 2), rows(swivel, 0)]
+        args = [np.asarray(a) if pr else a for a, pr in zip(args, per_row)]
+
+        def part(lo):
+            sl = slice(lo, lo + CHUNK)
+            a = [x[sl] if pr else x for x, pr in zip(args, per_row)]
+            return self._solve_batch(g[sl], a[0], a[1], axis, a[4], a[2], a[3])
+
+        starts = range(0, n, CHUNK)
+        if self.workers > 1:
+            from concurrent.futures import ThreadPoolExecutor
+            with ThreadPoolExecutor(self.workers) as ex:
+                parts = list(ex.map(part, starts))
+        else:
+            parts = [part(lo) for lo in starts]
+        q = np.concatenate([p[0] for p in parts])
+        fields = {}
+        for f in SolveInfo.__dataclass_fields__:
+            vals = [getattr(p[1], f) for p in parts]
+            fields[f] = None if vals[0] is None else np.concatenate(vals)
+        return q, SolveInfo(**fields)
+
+    def _solve_batch(self, g, orientations, aim, axis, swivel, reference, base):
+        pb = self._problem(g, orientations, aim, axis, reference, base)
         psi, feasible = self._choose(pb, swivel if pb.pref is None else pb.pref)
-        q, info = self._finish(pb, psi, feasible)
-        if single:
-            return q[0], info.squeeze()
-        return q, info
+        return self._finish(pb, psi, feasible)
 
     #: subclasses with their own swivel rule turn the scalar path off
     _fast_ok = True

@@ -61,7 +61,7 @@ class ServoLimb(Limb):
     profile              a loaded rig.profile.Profile (its skeleton gives the limb lengths)
     root, middle, end    H-Anim joint names; the middle joint needs one actuator about +-x (the hinge), the root two
                          or three, the end none to three
-    projection, side     as for :class:`~.limb.Limb`
+    projection, side, workers   as for :class:`~.limb.Limb`
 
     ``solve`` takes the same arguments and returns the same ``(q, info)`` as :meth:`Limb.solve`; ``info.actuators``
     (N, A) holds the servo angles in the order of :attr:`actuator_names` (root's, middle's, end's actuators each
@@ -69,7 +69,7 @@ class ServoLimb(Limb):
     """
 
     def __init__(self, profile: Profile, root: str, middle: str, end: str, *, projection=None,
-                 side: float | None = None):
+                 side: float | None = None, workers: int = 1):
         self.profile = profile
         ra, rx = _joint_axes(profile, root, range(2, 4))
         ma, mx = _joint_axes(profile, middle, range(1, 2))
@@ -85,7 +85,7 @@ class ServoLimb(Limb):
         hinge = ma[0]
         hl = (hinge.lower, hinge.upper) if hinge.axis_sign > 0 else (-hinge.upper, -hinge.lower)
         super().__init__(profile.skeleton, root, middle, end, orders=(ro, eo), root_limits=(rlo, rhi),
-                         end_limits=(elo, ehi), hinge_limits=hl, projection=projection, side=side)
+                         end_limits=(elo, ehi), hinge_limits=hl, projection=projection, side=side, workers=workers)
         self._signs = [np.array([a.axis_sign for a in acts]) for acts in (ra, ma, ea)]
 
     # --- solving -------------------------------------------------------------------------------------------

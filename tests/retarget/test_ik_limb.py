@@ -270,3 +270,22 @@ def test_bad_chains_are_refused():
         Limb(SK, "l_hip", "l_talocrural", "l_knee")
     with pytest.raises(Exception, match="unknown joint"):
         Limb(SK, "l_hip", "l_knee", "l_foot")
+
+
+def test_large_batches_in_chunks_and_threads_give_the_same_answer():
+    rng = np.random.default_rng(12)
+    limb = limb_of("l_arm")
+    threaded = limb_of("l_arm", workers=2)
+    n = 20000                                   # more than one chunk
+    x = rng.uniform(-0.7, 0.7, (n, 3))
+    g = euler_to_matrix(rng.uniform(-1, 1, (n, 3)))
+    sw = rng.uniform(-3, 3, n)
+    q1, i1 = limb.solve(x, g, swivel=sw)
+    q2, i2 = threaded.solve(x, g, swivel=sw)
+    parts = [limb.solve(x[a:a + 5000], g[a:a + 5000], swivel=sw[a:a + 5000]) for a in range(0, n, 5000)]
+    assert np.array_equal(q1, q2) and np.array_equal(i1.swivel, i2.swivel)
+    assert np.allclose(q1, np.concatenate([p[0] for p in parts]), atol=1e-12)
+    assert np.array_equal(i1.limits_ok, np.concatenate([p[1].limits_ok for p in parts]))
+    # one orientation and one swivel for every target are broadcast, not sliced
+    q3, i3 = limb.solve(x, np.eye(3), swivel=0.5)
+    assert q3.shape == (n, 3, 4) and np.all(within_limits(limb, q3))

@@ -1,0 +1,146 @@
+"""IK benchmark: the closed-form SRS Limb against ikpy on the same H-Anim leg, in one run; prints JSON.
+
+    .venv/bin/python benchmarks/ik.py [--n 100000] [--ikpy 100]
+
+Targets are end positions (and orientations) of random poses within the skeleton's joint limits, so every one is
+reachable and feasible and both solvers are asked the same questions. The baseline is ikpy's
+``Chain.inverse_kinematics`` (numerical optimisation) on a chain with the same segments, axes and bounds.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from rig import humanoid  # noqa: E402
+from rig.rotation import euler_to_matrix, matrix_to_quat  # noqa: E402
+from retarget.ik import Limb  # noqa: E402
+
+ORDER = "XZY"
+
+
+def random_poses(limb, n, rng):
+    sk = limb.skeleton
+    lo, hi = sk.lower[limb.joints], sk.upper[limb.joints]
+    ang = rng.uniform(lo, hi, (n, 3, 3))
+    perm = [0, 2, 1]
+    r1 = euler_to_matrix(ang[:, 0, perm], ORDER)
+    rh = euler_to_matrix(np.stack([ang[:, 1, 0], np.zeros(n), np.zeros(n)], -1), "XYZ")
+    r2 = euler_to_matrix(ang[:, 2, perm], ORDER)
+    q = matrix_to_quat(np.stack([r1, rh, r2], 1))
+    return limb.forward(q), r1 @ rh @ r2
+
+
+def best_of(f, repeat=3):
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        f()
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def ikpy_chain(limb):
+    from ikpy.chain import Chain
+    from ikpy.link import OriginLink, URDFLink
+
+    sk = limb.skeleton
+    r, m, e = limb.joints
+    axes = {"X": [1.0, 0, 0], "Y": [0, 1.0, 0], "Z": [0, 0, 1.0]}
+    z = np.zeros(3)
+    links = [OriginLink()]
+    for a in ORDER:
+        k = "XYZ".index(a)
+        links.append(URDFLink(f"root_{a}", z, z, rotation=np.array(axes[a]), bounds=(sk.lower[r, k], sk.upper[r, k])))
+    links.append(URDFLink("hinge", limb.chain.d1, z, rotation=np.array(axes["X"]),
+                          bounds=(sk.lower[m, 0], sk.upper[m, 0])))
+    for i, a in enumerate(ORDER):
+        k = "XYZ".index(a)
+        links.append(URDFLink(f"end_{a}", limb.chain.d2 if i == 0 else z, z, rotation=np.array(axes[a]),
+                              bounds=(sk.lower[e, k], sk.upper[e, k])))
+    return Chain(links, active_links_mask=[False] + [True] * 7)
+
+
+def accuracy(err):
+    err = np.asarray(err)
+    return {"max_m": float(err.max()), "median_m": float(np.median(err)), "within_1e-6_m": float(np.mean(err < 1e-6))}
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--n", type=int, default=100_000, help="batch size")
+    ap.add_argument("--single", type=int, default=2000, help="single solves timed")
+    ap.add_argument("--ikpy", type=int, default=100, help="ikpy solves timed")
+    args = ap.parse_args()
+    rng = np.random.default_rng(0)
+    sk = humanoid(1)
+    limb = Limb(sk, "l_hip", "l_knee", "l_talocrural")
+    free = Limb(sk, "l_hip", "l_knee", "l_talocrural", limits=False)
+    x, g = random_poses(limb, args.n, rng)
+    out = {"machine": {"nproc": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
+                       "platform": platform.platform()},
+           "chain": "H-Anim LOA1 left leg (l_hip XZY, l_knee x, l_talocrural XZY), skeleton limits", "batch": {}}
+
+    for label, lb, gg in (("position", limb, None), ("position_orientation", limb, g),
+                          ("position_no_limits", free, None), ("position_orientation_no_limits", free, g)):
+        lb.solve(x[:1000], None if gg is None else gg[:1000])
+        t = best_of(lambda: lb.solve(x, gg))
+        q, info = lb.solve(x, gg)
+        err = np.linalg.norm(lb.forward(q) - x, axis=1)
+        out["batch"][label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t, "accuracy": accuracy(err),
+                               "all_ok": bool(np.all(info.ok))}
+
+    single = {}
+    k = min(args.single, args.n)
+    for label, gg in (("position", None), ("position_orientation", g)):
+        def run():
+            for i in range(k):
+                limb.solve(x[i], None if gg is None else gg[i])
+        run()
+        t = best_of(run) / k
+        err = [np.linalg.norm(limb.forward(limb.solve(x[i], None if gg is None else gg[i])[0]) - x[i])
+               for i in range(200)]
+        single[label] = {"seconds_per_solve": t, "accuracy": accuracy(err)}
+    out["single"] = single
+
+    chain = ikpy_chain(limb)
+    m = min(args.ikpy, args.n)
+    ref = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for label, gg in (("position", None), ("position_orientation", g)):
+            err, ang = [], []
+            t = time.perf_counter()
+            for i in range(m):
+                if gg is None:
+                    sol = chain.inverse_kinematics(x[i])
+                else:
+                    sol = chain.inverse_kinematics(x[i], gg[i], orientation_mode="all")
+                ang.append(sol)
+            dt = (time.perf_counter() - t) / m
+            for i, sol in enumerate(ang):
+                fk = chain.forward_kinematics(sol)
+                err.append(np.linalg.norm(fk[:3, 3] - x[i]))
+            ref[label] = {"seconds_per_solve": dt, "accuracy": accuracy(err), "n": m}
+    import ikpy
+    out["baseline"] = {"name": f"ikpy {ikpy.__version__} Chain.inverse_kinematics, same chain and bounds", **ref}
+    out["ratio"] = {
+        f"single_{lab}_speedup_vs_ikpy": ref[lab]["seconds_per_solve"] / single[lab]["seconds_per_solve"]
+        for lab in ("position", "position_orientation")}
+    out["ratio"].update({
+        f"batch_{lab}_speedup_vs_ikpy": ref[lab]["seconds_per_solve"] * out["batch"][lab]["solves_per_s"]
+        for lab in ("position", "position_orientation")})
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()
