@@ -78,6 +78,8 @@ class PtyServer:
 
 
 def driver_cycle(bus, ids, goals):
+    ids = tuple(ids)  # as MotorGroup keeps them
+
     def cycle():
         bus.sync_read(ids, "Present_Position")
         bus.sync_write(ids, "Goal_Position", goals)
@@ -92,7 +94,8 @@ def sdk_cycle(bus, ids, goals):
     gw = sdk.GroupSyncWrite(h, ph, reg_w.addr, reg_w.size)
     for i in ids:
         gr.addParam(i)
-        gw.addParam(i, list(int(goals[0]).to_bytes(reg_w.size, "little")))
+        gw.addParam(i, [0] * reg_w.size)
+    size = reg_w.size
 
     def cycle():
         with bus.lock:
@@ -101,6 +104,8 @@ def sdk_cycle(bus, ids, goals):
                 h.is_using = False
                 raise NoReply("SDK sync read failed", [])
             [gr.getData(i, reg_r.addr, reg_r.size) for i in ids]
+            for i, g in zip(ids, goals.tolist()):  # a control loop sends new goals every cycle
+                gw.changeParam(i, list(g.to_bytes(size, "little")))
             if gw.txPacket() != sdk.COMM_SUCCESS:
                 h.is_using = False
                 raise NoReply("SDK sync write failed", [])
@@ -108,37 +113,57 @@ def sdk_cycle(bus, ids, goals):
     return cycle
 
 
-def timed(cycle, seconds: float, min_cycles: int = 50) -> dict:
-    """Cycle statistics; a cycle that lost replies (a loaded machine can stall the simulator's process past the
-    reply deadline) is counted in ``errors`` and its time kept, because a control loop pays for it too."""
-    for _ in range(10):
-        try:
-            cycle()
-        except NoReply:
-            pass
-    times, errors = [], 0
-    t_end = time.perf_counter() + seconds
-    while time.perf_counter() < t_end or len(times) < min_cycles:
-        t = time.perf_counter()
-        try:
-            cycle()
-        except NoReply:
-            errors += 1
-        times.append(time.perf_counter() - t)
+def stats(times: list[float], errors: int) -> dict:
     a = np.array(times)
-    return {"cycles": len(a), "errors": errors, "mean_us": round(float(a.mean()) * 1e6, 1), "p50_us": round(float(np.median(a)) * 1e6, 1),
-            "p99_us": round(float(np.percentile(a, 99)) * 1e6, 1), "rate_hz": round(1.0 / float(a.mean()), 1)}
+    return {"cycles": len(a), "errors": errors, "mean_us": round(float(a.mean()) * 1e6, 1),
+            "p50_us": round(float(np.median(a)) * 1e6, 1), "p99_us": round(float(np.percentile(a, 99)) * 1e6, 1),
+            "rate_hz": round(1.0 / float(a.mean()), 1)}
+
+
+def timed_together(cycles: dict, seconds: float, block: int = 20, meter=None) -> dict:
+    """Time each named cycle in short blocks taken in turn, so all of them see the same load on a shared machine.
+
+    A cycle that lost replies (a loaded machine can stall the simulator's process past the reply deadline) is
+    counted in ``errors`` and its time kept, because a control loop pays for it too. ``meter`` (a SimMeter) is
+    switched on for the "driver" blocks only.
+    """
+    times = {k: [] for k in cycles}
+    errors = dict.fromkeys(cycles, 0)
+    for f in cycles.values():
+        for _ in range(5):
+            try:
+                f()
+            except NoReply:
+                pass
+    t_end = time.perf_counter() + seconds
+    while time.perf_counter() < t_end or min(len(v) for v in times.values()) < 100:
+        for name, f in cycles.items():
+            if meter is not None:
+                meter.active = name == "driver"
+            for _ in range(block):
+                t = time.perf_counter()
+                try:
+                    f()
+                except NoReply:
+                    errors[name] += 1
+                times[name].append(time.perf_counter() - t)
+    if meter is not None:
+        meter.active = False
+    return {k: stats(times[k], errors[k]) for k in cycles}
 
 
 class SimMeter:
     """Time spent inside the in-process simulator (its write/read/step), by wrapping it for the timed run itself."""
 
     def __init__(self, sim: SimBus):
-        self.sim, self.spent, self.names = sim, 0.0, ("write", "read", "in_waiting", "reset_input", "step")
+        self.sim, self.spent, self.active = sim, 0.0, False
+        self.names = ("write", "read", "in_waiting", "reset_input", "step")
         for name in self.names:
             f = getattr(sim, name)
 
             def wrap(*a, _f=f, **k):
+                if not self.active:
+                    return _f(*a, **k)
                 t = time.perf_counter()
                 try:
                     return _f(*a, **k)
@@ -151,7 +176,7 @@ class SimMeter:
             delattr(self.sim, name)
 
 
-def raw_cycle(bus, ids, goals):
+def raw_cycle(bus, ids, goals, timing):
     """The floor of an endpoint: the same two packets, prebuilt, and a bare read of the replies' byte count."""
     h = bus.h
     n = len(ids)
@@ -173,15 +198,20 @@ def raw_cycle(bus, ids, goals):
         want = 8 * n
     req, wr = bytes(req), bytes(wr)
     ser = h.ser
+    # Like the driver, sleep through most of the replies' wire time rather than spin: on a shared machine a
+    # spinning loop is the one the scheduler makes wait.
+    nap = max(0.0, (len(req) + want) * 10.0 / bus.baud - 4e-4) if timing else 0.0
 
     def cycle():
         with bus.lock:
             ser.write(req)
+            if nap:
+                time.sleep(nap)
             got = 0
-            t_end = time.perf_counter() + 0.05
+            h.setPacketTimeoutMillis(50)
             while got < want:
-                got += len(ser.read(want - got))
-                if time.perf_counter() > t_end:
+                got += len(h.readPort(want - got))  # waits in select on a pty, polls an in-process port
+                if h.isPacketTimeout():
                     raise NoReply("raw read timed out", [])
             ser.write(wr)
     return cycle
@@ -208,12 +238,14 @@ def run_one(protocol, transport, n, timing, seconds):
                "wire_bytes_per_cycle": wire_bytes(protocol, n), "wire_limit_hz": round(limit, 1)}
         meter = SimMeter(sim) if (sim is not None and not timing) else None
         try:
-            row["driver"] = timed(driver_cycle(bus, ids, goals), seconds)
+            got = timed_together({"driver": driver_cycle(bus, ids, goals), "baseline_sdk_groups": sdk_cycle(bus, ids, goals),
+                                  "floor_raw_bytes": raw_cycle(bus, ids, goals, timing)}, seconds, meter=meter)
         finally:
             if meter is not None:
                 meter.close()
-        row["baseline_sdk_groups"] = timed(sdk_cycle(bus, ids, goals), seconds / 2)
-        row["floor_raw_bytes"] = timed(raw_cycle(bus, ids, goals), seconds / 2)
+        row.update(got)
+        row["driver_vs_sdk_groups"] = round(got["baseline_sdk_groups"]["p50_us"] / got["driver"]["p50_us"], 3)
+        row["floor_over_driver"] = round(got["floor_raw_bytes"]["p50_us"] / got["driver"]["p50_us"], 3)
         p50 = row["driver"]["p50_us"] * 1e-6
         if timing:
             # the typical cycle (median): on a shared VM the mean also carries other people's work
@@ -222,7 +254,7 @@ def run_one(protocol, transport, n, timing, seconds):
         else:
             row["software_ms_per_cycle"] = round(p50 * 1e3, 3)
             if meter is not None:
-                per = meter.spent / (row["driver"]["cycles"] + 10)
+                per = meter.spent / row["driver"]["cycles"]
                 row["simulator_ms_per_cycle"] = round(per * 1e3, 3)
                 row["driver_ms_per_cycle"] = round(row["driver"]["mean_us"] / 1e3 - per * 1e3, 3)
         return row
@@ -236,7 +268,7 @@ def run_one(protocol, transport, n, timing, seconds):
 
 def main():
     quick = "--quick" in sys.argv
-    seconds = 0.3 if quick else 1.0
+    seconds = 0.4 if quick else 1.5
     rows = []
     for protocol in SETUPS:
         for transport in ("in-process", "pty"):

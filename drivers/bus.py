@@ -141,6 +141,8 @@ _VIEW = {(1, "little"): "u1", (2, "little"): "<u2", (4, "little"): "<u4", (1, "b
 def decode(raw: np.ndarray, size: int, signed: tuple[str, int] | None, byteorder: str) -> np.ndarray:
     """(..., size) uint8 register bytes -> (...,) int64 values."""
     raw = np.ascontiguousarray(raw, dtype=np.uint8)
+    if signed and signed[0] == "twos" and signed[1] == 8 * size:  # the signed view is the decoding
+        return raw.view(_VIEW[size, byteorder].replace("u", "i"))[..., 0].astype(np.int64)
     v = raw.view(_VIEW[size, byteorder])[..., 0].astype(np.int64)
     if signed:
         kind, bits = signed
@@ -189,6 +191,7 @@ class Bus(ABC):
         self.lock = threading.RLock()
         self.closed = False
         self.scan_problems: list[str] = []
+        self._last_ids: tuple = (None, None)
         self.alarms: dict[int, int] = {}  # id -> alarm bits of its last status packet
 
     # -- registers
@@ -296,6 +299,9 @@ class Bus(ABC):
         self.closed = True
 
     def _ids(self, ids) -> list[int]:
+        if ids is self._last_ids[0]:  # a control loop passes the same list every cycle: checked once
+            return self._last_ids[1]
+        given = ids
         ids = [int(i) for i in ids]
         if len(set(ids)) != len(ids):
             dup = sorted({i for i in ids if ids.count(i) > 1})
@@ -305,6 +311,8 @@ class Bus(ABC):
             raise BusError(f"servo IDs are 0..252, got {bad[0]}")
         if not ids:
             raise BusError("a group transaction needs at least one ID")
+        if isinstance(given, tuple):  # immutable: safe to remember by identity
+            self._last_ids = (given, ids)
         return ids
 
     def __enter__(self):

@@ -64,7 +64,7 @@ class MotorGroup:
         if self.safe_state not in ("torque_off", "hold"):
             raise BusError(f"safe_state must be torque_off or hold, got {self.safe_state!r}")
         self.names = [j.name for j in self.joints]
-        self.ids = [int(j.id) for j in self.joints]
+        self.ids = tuple(int(j.id) for j in self.joints)  # a tuple: the bus checks it once, not every cycle
         if len(set(self.ids)) != len(self.ids):
             raise BusError(f"two actuators share ID {next(i for i in self.ids if self.ids.count(i) > 1)}")
         cals = [j.calibration or default_calibration(self.bus.protocol, j.model) for j in self.joints]

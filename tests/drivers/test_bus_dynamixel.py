@@ -61,6 +61,10 @@ def test_read_and_write_by_register_name(rig):
     with pytest.raises(BusError, match="LED of ID 4: value 300 is outside 0..255"):
         bus.write(4, "LED", 300)
     assert sim.servo(4).get("LED") == 1  # the refused write never reached the servo
+    with pytest.raises(BusError, match="ID 2 is listed twice"):
+        bus.sync_read((1, 2, 2), "Present_Position")
+    with pytest.raises(BusError, match="servo IDs are 0..252, got 300"):
+        bus.sync_write([1, 300], "LED", 0)
 
 
 def test_sync_read_of_20_servos_reports_each_hand_position(rig):
