@@ -65,9 +65,10 @@ class Player:
 
 
 def run_window(skin, skeleton, clip=None, source=None, size=(960, 720), method="lbs", window: str | None = None,
-               max_frames: int | None = None):
-    """Open the preview window (blocks until closed). ``window`` picks a moderngl-window backend ("pyglet",
-    "headless"...); ``max_frames`` stops after that many frames (used to exercise the window headless)."""
+               max_frames: int | None = None, snapshot=None):
+    """Open the preview window (blocks until closed) and return how many frames it drew. ``window`` picks a
+    moderngl-window backend ("pyglet", "headless"...); ``max_frames`` stops after that many frames;
+    ``snapshot`` (a .png path) saves what the window showed last."""
     try:
         import moderngl_window as mglw
         from moderngl_window.context.base import WindowConfig
@@ -101,7 +102,15 @@ def run_window(skin, skeleton, clip=None, source=None, size=(960, 720), method="
             self.ctx.copy_framebuffer(self.wnd.fbo, resolve)
             self.frames += 1
             if max_frames is not None and self.frames >= max_frames:
+                self.save()
                 self.wnd.close()
+
+        def save(self):
+            if snapshot is not None:
+                import imageio.v2 as imageio
+                w, h = self.wnd.fbo.size
+                img = np.frombuffer(self.wnd.fbo.read(components=3), np.uint8).reshape(h, w, 3)[::-1]
+                imageio.imwrite(snapshot, img)
 
         def on_key_event(self, key, action, modifiers):
             keys = self.wnd.keys
@@ -118,6 +127,7 @@ def run_window(skin, skeleton, clip=None, source=None, size=(960, 720), method="
                 state, cam = player.current()
                 imageio.imwrite("preview_snapshot.png", self.renderer.render(state, cam))
             elif key == keys.ESCAPE:
+                self.save()
                 self.wnd.close()
 
         def on_mouse_drag_event(self, x, y, dx, dy):

@@ -53,10 +53,15 @@ def test_live_scene_follows_the_pelvis_and_keeps_a_short_trail(skin, skeleton):
     assert state.matrices.shape == (len(skeleton), 4, 4)
 
 
-def test_the_window_runs_headless_for_a_clip_and_for_live_frames(skin, skeleton):
+def test_the_window_runs_headless_for_a_clip_and_for_live_frames(skin, skeleton, tmp_path):
+    import imageio.v2 as imageio
+    shot = tmp_path / "window.png"
     n = run_window(skin, skeleton, clip=posed_clip(skeleton, frames=4), size=(64, 48), window="headless",
-                   max_frames=3)
+                   max_frames=3, snapshot=shot)
     assert n == 3
+    img = imageio.imread(shot).astype(int)
+    skin_tone = (img[..., 0] > img[..., 2] + 40)          # the body's warm colour, nowhere on floor or sky
+    assert skin_tone[8:40, 20:44].sum() > 20
     box = FrameBox()
     rest = Clip.rest(skeleton)
     box.push(rest.rotations[0], rest.root_position[0])
