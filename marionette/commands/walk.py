@@ -59,6 +59,8 @@ def walk_cmd(
     from retarget.gait.checks import walk_summary
 
     _check_out(out)
+    if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
+        raise RetargetError(f"--plot must be a .png, .pdf or .svg file, got {str(plot)!r}")
     given = [n for n, v in (("--speed", speed), ("--step-length", step_length), ("--cadence", cadence)) if v is not None]
     if len(given) > 1:
         raise RetargetError(f"give one of --speed, --step-length or --cadence, not {' and '.join(given)}")
