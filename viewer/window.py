@@ -6,6 +6,7 @@ Controls: drag to orbit, wheel to zoom, space play/pause, left/right step a fram
 """
 from __future__ import annotations
 
+import logging
 import os
 import time
 
@@ -82,6 +83,7 @@ def run_window(skin, skeleton, clip=None, source=None, size=(960, 720), method="
 
     class Preview(WindowConfig):
         gl_version = (3, 3)
+        log_level = logging.WARNING  # moderngl-window's INFO lines would bury the CLI's own messages
         title = "marionette preview"
         window_size = size
         aspect_ratio = None
