@@ -81,7 +81,8 @@ def load_clip(path: str):
 
 def render_command(
     clip_path: str = typer.Argument(..., metavar="CLIP", help="motion file (.bvh) or a skeleton file (.x3d, .xml)"),
-    out: str = typer.Option(..., "--out", "-o", help="walk.gif, walk.mp4 or frame.png (several frames: frame_NNNN.png)"),
+    out: str = typer.Option(..., "--out", "-o",
+                            help="walk.gif, walk.mp4 or frame.png (several frames: frame_NNNN.png)"),
     size: str = typer.Option("640x480", help="image size WxH in pixels"),
     skin: str = typer.Option("default", help=SKIN_HELP),
     frames: str = typer.Option(None, help="frames A:B of the clip (B excluded), or one frame A"),

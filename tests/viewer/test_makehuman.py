@@ -23,7 +23,8 @@ def _write_mpfb(root):
             lines.append(f"f {a}/1 {b}/2 {b + 4}/3 {a + 4}/4")
     lines += ["g helper-tights", "f 13 14 15"]
     (root / "3dobjs" / "base.obj").write_text("\n".join(lines) + "\n")
-    bones = {"Root": {"parent": "", "head": {"default_position": [0, 0, -0.8]}, "tail": {"default_position": [0, 0, -0.7]}},
+    bones = {"Root": {"parent": "", "head": {"default_position": [0, 0, -0.8]},
+                      "tail": {"default_position": [0, 0, -0.7]}},
              "pelvis": {"parent": "Root", "head": {"default_position": [0, 0, 0.0]},
                         "tail": {"default_position": [0, 0, 0.4]}},
              "thigh_l": {"parent": "pelvis", "head": {"default_position": [0, 0, 0.0]},
