@@ -100,6 +100,7 @@ class Walker:
         if not duration > 0:
             raise RetargetError(f"walk duration must be positive, got {duration} s")
         plan = plan_steps(timing, duration, first)
+        self._cache = {}
         nf = int(round(duration * rate)) + 1
         t = np.arange(nf) / rate
         w_all = dt.ramp_weights(plan)
@@ -137,7 +138,9 @@ class Walker:
     def _foot(self, plan, leg, t, det, path, lift_pitch, w):
         foot = self.feet[leg]
         strike_pitch = (0.0 if det.flat_foot else det.heel_strike_pitch) * w
-        ph = leg_phase(plan, leg, t)
+        ph = self._cache.get(("phase", leg))
+        if ph is None:
+            ph = self._cache[("phase", leg)] = leg_phase(plan, leg, t)
         pitch = foot_pitch(plan, leg, t, lift_pitch, strike_pitch)
         _, _, start, end = plan.of_leg(leg)
         swings = SwingCurves(foot, start, end, lift_pitch, strike_pitch,
@@ -164,15 +167,18 @@ class Walker:
         # lead (front ankle ahead of the pelvis at each strike): the one that lets the pelvis ride highest
         unit = tm.step_length_m + tm.speed_mps * tm.t_ds_s
         leads = np.linspace(0.2, 0.6, 17) * unit
-        s0 = dt.pelvis_distance(plan, t, 0.0)
-        g = s0 - dt.pelvis_distance(plan, t, 1.0)  # s_p is linear in the lead
-        yaw = dt.pelvic_rotation(plan, t, det.pelvic_rotation)
-        roll = dt.pelvic_tilt(plan, t, det.pelvic_tilt)
-        if det.zmp_lateral is None:
-            lat = dt.lateral_displacement(plan, t, det.lateral_fraction * self.leg_length, det.lateral_hold)
-        else:
-            lat = dt.zmp_lateral_displacement(plan, t, abs(self.feet[LEFT].ankle[0] - self.root[0]),
-                                              det.zmp_lateral, self.com_height, self.rate)
+        if "s0" not in self._cache:  # the same in both passes: keyframed curves that do not depend on the feet
+            s0 = dt.pelvis_distance(plan, t, 0.0)
+            c = self._cache
+            c["s0"], c["g"] = s0, s0 - dt.pelvis_distance(plan, t, 1.0)  # s_p is linear in the lead
+            c["yaw"] = dt.pelvic_rotation(plan, t, det.pelvic_rotation)
+            c["roll"] = dt.pelvic_tilt(plan, t, det.pelvic_tilt)
+            if det.zmp_lateral is None:
+                c["lat"] = dt.lateral_displacement(plan, t, det.lateral_fraction * self.leg_length, det.lateral_hold)
+            else:
+                c["lat"] = dt.zmp_lateral_displacement(plan, t, abs(self.feet[LEFT].ankle[0] - self.root[0]),
+                                                       det.zmp_lateral, self.com_height, self.rate)
+        s0, g, yaw, roll, lat = (self._cache[k] for k in ("s0", "g", "yaw", "roll", "lat"))
         if lead is not None:
             pass
         elif det.lead_fraction is None:
