@@ -28,14 +28,16 @@ def lbs(vertices, joints, weights, matrices, normals=None):
     v = np.asarray(vertices, float)
     w = np.asarray(weights, float)
     j = np.asarray(joints, np.int64)
-    # blended 3x4 per vertex: sum_k w_k M[j_k]; (F, V, 3, 4)
-    mj = m[:, :, :3, :][:, j]                                        # (F, V, 4, 3, 4)
-    blend = (w[None, :, :, None, None] * mj).sum(axis=2)
-    pos = np.einsum("fvab,vb->fva", blend[..., :3], v, optimize=True) + blend[..., 3]
+    f, nj = m.shape[:2]
+    # blended 3x4 per vertex, sum_k w_k M[j_k], as 12 numbers a row: one gather and one small contraction
+    m12 = m[:, :, :3, :].reshape(f, nj, 12)
+    blend = np.einsum("vk,fvkc->fvc", w, m12[:, j]).reshape(f, len(v), 3, 4)
+    vh = np.concatenate([v, np.ones((len(v), 1))], axis=1)
+    pos = (blend @ vh[:, :, None])[..., 0]
     out = pos[0] if single else pos
     if normals is None:
         return out
-    n = np.einsum("fvab,vb->fva", blend[..., :3], np.asarray(normals, float))
+    n = (blend[..., :3] @ np.asarray(normals, float)[:, :, None])[..., 0]
     n /= np.maximum(np.linalg.norm(n, axis=-1, keepdims=True), 1e-12)
     return out, (n[0] if single else n)
 
