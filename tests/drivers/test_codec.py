@@ -29,6 +29,14 @@ def test_feetech_ping_checksum():
     assert ft.ping(1) == bytes.fromhex("FF FF 01 02 01 FB")
 
 
+@given(st.binary(max_size=600), st.integers(0, 600))
+def test_crc16_matches_the_robotis_sdk_and_can_be_continued(data, cut):
+    from dynamixel_sdk import PacketHandler
+    want = PacketHandler(2.0).updateCRC(0, list(data), len(data))
+    assert dx.crc16(data) == want
+    assert dx.crc16(data[cut:], dx.crc16(data[:cut])) == want
+
+
 def test_stuffing_hides_the_header_inside_a_packet():
     pkt = dx.write(1, 104, b"\xff\xff\xfd\x00")
     assert pkt.count(b"\xff\xff\xfd") == 2 and b"\xff\xff\xfd\xfd" in pkt
