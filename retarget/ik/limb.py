@@ -312,12 +312,18 @@ class Limb:
         r2 = np.swapaxes(r1 @ rh, -1, -2) @ goal if goal is not None else np.broadcast_to(self.end_zero, (n, 3, 3))
         ang1, v1 = self.root_limits.best_angles(r1)
         ang2, v2 = self.end_limits.best_angles(r2)
-        if not self.root_limits.unlimited:
-            r1 = self.root_limits.matrix(ang1)
-        if not self.end_limits.unlimited:
-            r2 = self.end_limits.matrix(ang2)
+        # rotations that were outside a limit are rebuilt from their clipped angles (the rest are exact already)
+        fix1, fix2 = v1 > 0, v2 > 0
+        if fix1.any():
+            r1 = np.array(r1)
+            r1[fix1] = self.root_limits.matrix(ang1[fix1])
+        if fix2.any():
+            r2 = np.array(r2)
+            r2[fix2] = self.end_limits.matrix(ang2[fix2])
         limits_ok = feasible & (v1 + v2 <= 1e-9)
-        q = matrix_to_quat(np.stack([r1, rh, r2], axis=1))
+        q = np.empty((n, 3, 4))
+        q[:, 0::2] = matrix_to_quat(np.stack([r1, r2], axis=1))
+        q[:, 1, 0], q[:, 1, 1], q[:, 1, 2:] = np.cos(0.5 * theta), np.sin(0.5 * theta), 0.0
         angles = np.stack([ang1, np.stack([theta, np.zeros(n), np.zeros(n)], -1), ang2], axis=1)
         end = np.einsum("nij,nj->ni", r1, ch.end_rest(theta))
         err = np.linalg.norm(end - pb.g, axis=1)

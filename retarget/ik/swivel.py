@@ -77,7 +77,7 @@ def choose_swivel(joints, n: int, preferred=None):
     k = raw.shape[1]
     order = np.argsort(raw, axis=1)                                # NaN sort last
     roots = np.take_along_axis(raw, order, 1)
-    flip = np.where(np.isnan(roots), 0, 1 << (order % e))          # which sign each root flips
+    flip = np.where(np.isnan(roots), 0, (1 << (np.arange(k) % e))[order])   # which sign each root flips
     count = np.sum(~np.isnan(roots), axis=1)
     first = np.where(count > 0, roots[:, 0], -np.pi)
     starts = np.where(np.isnan(roots), (first + TWO_PI)[:, None], roots)
@@ -97,17 +97,18 @@ def choose_swivel(joints, n: int, preferred=None):
     feas = table[keys] & real
     breaker = ~feas & real
     whole = ~breaker.any(axis=1)                                  # every angle is feasible
-    # runs of feasible arcs, found on the circle laid out twice so that a run may wrap past +-pi:
-    # the run ending at arc t has length c_t - c_(last breaker before t), c the cumulative feasible length
-    len2 = np.concatenate([lengths, lengths], axis=1)
-    ends2 = np.concatenate([ends, ends + TWO_PI], axis=1)
-    feas2 = np.concatenate([feas, feas], axis=1)
-    cum = np.cumsum(np.where(feas2, len2, 0.0), axis=1)
-    run = cum - np.maximum.accumulate(np.where(np.concatenate([breaker, breaker], axis=1), cum, 0.0), axis=1)
-    run = np.where(feas2, run, 0.0)
+    # runs of feasible arcs: the run ending at arc t has length c_t - c_(last breaker before t), c the cumulative
+    # feasible length; the run that crosses +-pi is the tail after the last breaker joined to the head before
+    # the first one
+    cum = np.cumsum(np.where(feas, lengths, 0.0), axis=1)
+    run = cum - np.maximum.accumulate(np.where(breaker, cum, 0.0), axis=1)
+    head = ~np.logical_or.accumulate(breaker, axis=1)
+    run += head * run[:, -1:]
+    run *= feas
     best = np.argmax(run, axis=1)
     best_len = run[rows, best]
     feasible = whole | (best_len > 0)
+    ends2 = ends
 
     if pref is None:
         psi = np.where(whole, 0.0, wrap(ends2[rows, best] - 0.5 * best_len))
