@@ -169,8 +169,10 @@ class Renderer:
         return data[:, :3].astype(float), data[:, 3:].astype(float)
 
     # --- drawing --------------------------------------------------------------------------------------------
-    def render(self, state: FrameState, camera: OrbitCamera, floor_center=None, floor: bool = True) -> np.ndarray:
-        """The frame as an (h, w, 3) uint8 image, top row first; ``floor`` False leaves out floor and shadow."""
+    def render(self, state: FrameState, camera: OrbitCamera, floor_center=None, floor: bool = True,
+               read: bool = True) -> np.ndarray | None:
+        """The frame as an (h, w, 3) uint8 image, top row first; ``floor`` False leaves out floor and shadow;
+        ``read`` False leaves the frame in :attr:`frame_buffer` only (a window copies it from there)."""
         fbo, resolve = self._targets()
         ctx = self.ctx
         fbo.use()
@@ -215,8 +217,15 @@ class Renderer:
         ctx.disable(moderngl.BLEND)
         if resolve is not fbo:
             ctx.copy_framebuffer(resolve, fbo)
+        if not read:
+            return None
         img = np.frombuffer(resolve.read(components=3), np.uint8).reshape(self.size[1], self.size[0], 3)
         return img[::-1].copy()  # fbo.read is bottom-up
+
+    @property
+    def frame_buffer(self) -> moderngl.Framebuffer:
+        """The single-sampled framebuffer holding the last rendered frame."""
+        return self._targets()[1]
 
     def _draw_lines(self, layer: Lines, vp) -> None:
         seg = np.asarray(layer.segments, float).reshape(-1, 2, 3)

@@ -99,9 +99,8 @@ def run_window(skin, skeleton, clip=None, source=None, size=(960, 720), method="
         def on_render(self, t: float, dt: float):
             player.advance(dt)
             state, cam = player.current()
-            self.renderer.render(state, cam)
-            _, resolve = self.renderer._targets()
-            self.ctx.copy_framebuffer(self.wnd.fbo, resolve)
+            self.renderer.render(state, cam, read=False)
+            self.ctx.copy_framebuffer(self.wnd.fbo, self.renderer.frame_buffer)
             self.frames += 1
             if max_frames is not None and self.frames >= max_frames:
                 self.save()
