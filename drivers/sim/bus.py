@@ -212,6 +212,13 @@ class SimBus:
         wire, faults = self.wire, self.faults
         t_end = wire.transmit(len(frame), at)
         slots = self.engine.handle(frame)
+        if not slots:
+            return
+        if not wire.timing and not faults.busy() and all(len(slot) == 1 for slot in slots):
+            # The common case of a control loop: every reply arrives at once, in order.
+            self.stats["replies"] += len(slots)
+            wire.reply(b"".join([slot[0][1] for slot in slots]), 0.0)
+            return
         t = t_end
         for slot in slots:
             if len(slot) > 1:

@@ -55,6 +55,10 @@ class Faults:
     def active(self) -> dict:
         return {k: getattr(self, k) for k in ("drop", "corrupt", "late", "sag") if getattr(self, k)}
 
+    def busy(self) -> bool:
+        """Whether any per-reply fault can happen."""
+        return bool(self.drop or self.corrupt or self.late)
+
     def apply(self, data: bytes) -> tuple[str | None, bytes]:
         """Decide one reply's fate: (None | "drop" | "corrupt" | "late", bytes to send)."""
         if not (self.drop or self.corrupt or self.late):
