@@ -285,7 +285,9 @@ class Bus(ABC):
         if r.access == "R":
             raise BusError(f"{name} is read-only")
         ids = self._ids(ids)
-        values = np.broadcast_to(np.asarray(values), (len(ids),))
+        values = np.asarray(values)
+        if values.shape != (len(ids),):
+            values = np.broadcast_to(values, (len(ids),))
         self.sync_write_bytes(ids, r.addr, encode(values, r.size, self._signed(name), self.family.byteorder, name))
 
     def bulk_read(self, items: Sequence[tuple[int, str | Reg]]) -> list[int]:

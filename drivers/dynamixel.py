@@ -66,9 +66,9 @@ class Dynamixel2Bus(SdkBus):
     sdk = dxl
     pkt_id, pkt_error, pkt_data = 4, 8, 9
 
-    _heads: dict = {}
-
     def packet_handler(self):
+        self._heads: dict = {}
+        self._frames: dict = {}  # group request packets by (kind, ids, addr, size): framed once per group
         return dxl.PacketHandler(2.0)
 
     def rx_packet(self, port):
@@ -98,7 +98,25 @@ class Dynamixel2Bus(SdkBus):
         return a[:, 9:9 + size]
 
     def sync_read_tx(self, ids, addr, size) -> int:
-        return self.ph.syncReadTx(self.h, addr, size, list(ids), len(ids), False)
+        """Sync Read (0x82). The request is the same bytes every cycle for one group: framed once, then resent."""
+        key = ("r", tuple(ids), addr, size)
+        pkt = self._frames.get(key)
+        if pkt is None:
+            n = len(ids)
+            a = np.array([0xFF, 0xFF, 0xFD, 0x00, 0xFE, (n + 7) & 0xFF, (n + 7) >> 8, 0x82, addr & 0xFF, addr >> 8,
+                          size & 0xFF, size >> 8, *ids, 0, 0], np.uint8)
+            a[-2:] = crc16_rows(a[None, :-2]).astype("<u2").view(np.uint8)
+            pkt = a.tobytes()
+            if b"\xff\xff\xfd" in pkt[3:]:  # would need byte stuffing: the SDK frames that one
+                return self.ph.syncReadTx(self.h, addr, size, list(ids), len(ids), False)
+            self._frames = self._frames if len(self._frames) < 64 else {}  # groups come and go; keep a few
+            self._frames[key] = pkt
+        h = self.h
+        h.clearPort()
+        if h.writePort(pkt) != len(pkt):
+            return dxl.COMM_TX_FAIL
+        h.setPacketTimeout((11 + size) * len(ids))  # what the SDK's syncReadTx allows for the replies
+        return dxl.COMM_SUCCESS
 
     def sync_write_bytes(self, ids, addr, data):
         """Sync Write (0x83). The packet is framed here with the table CRC (the SDK's per-byte Python CRC is most of
@@ -107,20 +125,24 @@ class Dynamixel2Bus(SdkBus):
         plen = 4 + n * (1 + size)
         if 10 + plen > 250:  # over the SDK's TXPACKET_MAX_LEN: let it refuse with its own code
             return super().sync_write_bytes(ids, addr, data)
-        pkt = np.empty(10 + plen, np.uint8)
-        pkt[:8] = (0xFF, 0xFF, 0xFD, 0x00, 0xFE, (plen + 3) & 0xFF, (plen + 3) >> 8, 0x83)
-        pkt[8:12] = (addr & 0xFF, addr >> 8, size & 0xFF, size >> 8)
-        body = pkt[12:12 + n * (1 + size)].reshape(n, 1 + size)
-        body[:, 0] = ids
-        body[:, 1:] = data
-        raw = pkt[:-2].tobytes()
-        if b"\xff\xff\xfd" in raw[3:]:
-            return super().sync_write_bytes(ids, addr, data)
+        key = ("w", tuple(ids), addr, size)
+        pkt = self._frames.get(key)
+        if pkt is None:  # header, IDs and length stay; each cycle fills in the values and the CRC
+            pkt = np.empty(10 + plen, np.uint8)
+            pkt[:8] = (0xFF, 0xFF, 0xFD, 0x00, 0xFE, (plen + 3) & 0xFF, (plen + 3) >> 8, 0x83)
+            pkt[8:12] = (addr & 0xFF, addr >> 8, size & 0xFF, size >> 8)
+            pkt[12:12 + n * (1 + size)].reshape(n, 1 + size)[:, 0] = ids
+            self._frames = self._frames if len(self._frames) < 64 else {}
+            self._frames[key] = pkt
+        pkt[12:12 + n * (1 + size)].reshape(n, 1 + size)[:, 1:] = data
         pkt[-2:] = crc16_rows(pkt[None, :-2]).astype("<u2").view(np.uint8)
+        raw = pkt.tobytes()
+        if b"\xff\xff\xfd" in raw[3:-2]:
+            return super().sync_write_bytes(ids, addr, data)
         with self._txn():
             self.h.clearPort()
-            written = self.h.writePort(pkt.tobytes())
-        if written != len(pkt):
+            written = self.h.writePort(raw)
+        if written != len(raw):
             raise self.comm_fail(dxl.COMM_TX_FAIL, ids[0], f"sync write of {self.name_at(addr)}")
 
     def status(self, id, error, what, write_addr=None):

@@ -25,6 +25,7 @@ class FeetechBus(SdkBus):
     end = 0  # scservo_sdk protocol_end: 0 little-endian, 1 big-endian
 
     def packet_handler(self):
+        self._frames: dict = {}  # group packets by (kind, ids, addr, size)
         with FEETECH_GLOBAL:
             return scs.PacketHandler(self.end)
 
@@ -44,6 +45,45 @@ class FeetechBus(SdkBus):
             return None
         self.row_status(ids, a[:, 4], "sync read")
         return a[:, 5:5 + size]
+
+    def sync_read_tx(self, ids, addr, size) -> int:
+        """Sync Read (0x82): the same request bytes every cycle for one group, framed once."""
+        key = ("r", tuple(ids), addr, size)
+        pkt = self._frames.get(key)
+        if pkt is None:
+            body = [0xFE, len(ids) + 4, 0x82, addr, size, *ids]
+            pkt = bytes([0xFF, 0xFF, *body, ~sum(body) & 0xFF])
+            self._frames = self._frames if len(self._frames) < 64 else {}
+            self._frames[key] = pkt
+        h = self.h
+        h.clearPort()
+        if h.writePort(pkt) != len(pkt):
+            return scs.COMM_TX_FAIL
+        h.setPacketTimeout((6 + size) * len(ids))  # what the SDK's syncReadTx allows for the replies
+        return scs.COMM_SUCCESS
+
+    def sync_write_bytes(self, ids, addr, data):
+        """Sync Write (0x83), framed here: header and IDs once per group, values and checksum each cycle."""
+        n, size = data.shape
+        length = n * (1 + size) + 4
+        if length + 4 > 250:  # over the SDK's TXPACKET_MAX_LEN: let it refuse with its own code
+            return super().sync_write_bytes(ids, addr, data)
+        key = ("w", tuple(ids), addr, size)
+        pkt = self._frames.get(key)
+        if pkt is None:
+            pkt = np.empty(length + 4, np.uint8)
+            pkt[:7] = (0xFF, 0xFF, 0xFE, length, 0x83, addr, size)
+            pkt[7:-1].reshape(n, 1 + size)[:, 0] = ids
+            self._frames = self._frames if len(self._frames) < 64 else {}
+            self._frames[key] = pkt
+        pkt[7:-1].reshape(n, 1 + size)[:, 1:] = data
+        pkt[-1] = ~int(pkt[2:-1].sum(dtype=np.int64)) & 0xFF
+        raw = pkt.tobytes()
+        with self._txn():
+            self.h.clearPort()
+            written = self.h.writePort(raw)
+        if written != len(raw):
+            raise self.comm_fail(scs.COMM_TX_FAIL, ids[0], f"sync write of {self.name_at(addr)}")
 
     def before_transaction(self):
         scservo_def.SCS_SETEND(self.end)
