@@ -267,6 +267,7 @@ def test_values_that_need_byte_stuffing_cross_the_wire_intact(rig):
     # 0xFDFFFF00 goes out as 00 FF FF FD: inside a packet that is a header, so the wire carries FF FF FD FD
     sim, bus, _ = rig
     bus.sync_write([1, 2], "Profile_Velocity", [0xFDFFFF00, 5])
+    bus.ping(1)
     assert sim.servo(1).get("Profile_Velocity") == 0xFDFFFF00 and sim.servo(2).get("Profile_Velocity") == 5
     bus.write(3, "Profile_Velocity", 0xFDFFFF00)
     assert bus.sync_read([1, 2, 3, 4], "Profile_Velocity").tolist() == [0xFDFFFF00, 5, 0xFDFFFF00, 0]
