@@ -124,7 +124,7 @@ def test_bulk_read_and_write(dxl_port, clock):
 
 def test_scservo_sdk_sts_over_url_and_pty(clock):
     for kind in ("url", "pty"):
-        bus = SimBus("feetech-sts", "sts3215", "1-6", clock=clock)
+        bus = SimBus("feetech-sts", "sts3215", "1-20", clock=clock)
         ep = None
         if kind == "url":
             url = "sim://feetech-sts?name=sdk-sts"
@@ -136,22 +136,28 @@ def test_scservo_sdk_sts_over_url_and_pty(clock):
         try:
             assert port.openPort()
             ph = scs.PacketHandler(0)
-            assert ph.ping(port, 6) == (777, scs.COMM_SUCCESS, 0)
+            assert ph.ping(port, 20) == (777, scs.COMM_SUCCESS, 0)
             bus.servo(2).move_by_hand(0.5)
             clock.t += 0.01
             gr = scs.GroupSyncRead(port, ph, 56, 2)
-            for i in range(1, 7):
+            for i in IDS:
                 gr.addParam(i)
             assert gr.txRxPacket() == scs.COMM_SUCCESS
-            assert [gr.getData(i, 56, 2) for i in range(1, 7)] == [2048, round(2048 + 0.5 * 4096 / 2 / math.pi),
-                                                                   2048, 2048, 2048, 2048]
-            assert ph.write1ByteTxRx(port, 1, 40, 1) == (scs.COMM_SUCCESS, 0)
-            gw = scs.GroupSyncWrite(port, ph, 42, 2)
-            gw.addParam(1, [0xB8, 0x0B])                             # 3000, little-endian
-            assert gw.txPacket() == scs.COMM_SUCCESS
-            assert ph.ping(port, 1)[1] == scs.COMM_SUCCESS   # a round trip: the write is in before time moves
-            clock.t += 2.0
-            assert ph.read2ByteTxRx(port, 1, 56) == (3000, scs.COMM_SUCCESS, 0)
+            hand = round(2048 + 0.5 * 4096 / 2 / math.pi)
+            assert [gr.getData(i, 56, 2) for i in IDS] == [2048, hand] + [2048] * 18
+            torque = scs.GroupSyncWrite(port, ph, 40, 1)
+            goal = scs.GroupSyncWrite(port, ph, 42, 2)
+            for i in IDS:
+                torque.addParam(i, [1])
+                goal.addParam(i, list((1000 + 100 * i).to_bytes(2, "little")))
+            assert torque.txPacket() == scs.COMM_SUCCESS and goal.txPacket() == scs.COMM_SUCCESS
+            assert ph.ping(port, 1)[1] == scs.COMM_SUCCESS   # a round trip: the writes are in before time moves
+            clock.t += 0.05
+            assert gr.txRxPacket() == scs.COMM_SUCCESS
+            assert all(gr.getData(i, 56, 2) not in (1000 + 100 * i, 2048) for i in IDS if i != 2)  # on the way
+            clock.t += 3.0
+            assert gr.txRxPacket() == scs.COMM_SUCCESS
+            assert [gr.getData(i, 56, 2) for i in IDS] == [1000 + 100 * i for i in IDS]
             port.closePort()
         finally:
             if ep:
