@@ -33,6 +33,16 @@ def _skeleton(height: Optional[float]):
     return humanoid(1, 1.75 if height is None else height)
 
 
+def _points(text: str):
+    try:
+        pts = [tuple(float(v) for v in p.split(",")) for p in text.replace(";", " ").split()]
+    except ValueError:
+        pts = []
+    if len(pts) < 2 or any(len(p) != 2 for p in pts):
+        raise RetargetError(f"--waypoints needs two or more 'x,z' ground points in metres, got {text!r}")
+    return pts
+
+
 def _write(clip, out: Path) -> None:
     from rig.bvh import write_bvh
 
@@ -51,6 +61,8 @@ def walk_cmd(
         heading: float = typer.Option(0.0, "--heading", help="Walking direction, degrees about +Y from +Z"),
         turn_radius: Optional[float] = typer.Option(None, "--turn-radius",
                                                     help="Walk a circle of this radius, m (negative turns right)"),
+        waypoints: Optional[str] = typer.Option(None, "--waypoints",
+                                                help="Walk a Cardinal spline through ground points 'x,z x,z ...' (m)"),
         out: Path = typer.Option(..., "--out", help="Output .bvh (H-Anim joint names)"),
         plot: Optional[Path] = typer.Option(None, "--plot", help="Also plot the curves (Figs 7.5, 7.7, 7.8) to a PNG"),
         as_json: bool = typer.Option(False, "--json", help="Print the gait summary as JSON")):
@@ -66,7 +78,11 @@ def walk_cmd(
         raise RetargetError(f"give one of --speed, --step-length or --cadence, not {' and '.join(given)}")
     if height is not None and profile is not None:
         raise RetargetError("give --height or --profile, not both (a profile has its own body)")
-    if turn_radius is not None:
+    if waypoints is not None and turn_radius is not None:
+        raise RetargetError("give --waypoints or --turn-radius, not both")
+    if waypoints is not None:
+        path = GaitPath.through(_points(waypoints))
+    elif turn_radius is not None:
         path = GaitPath.arc(turn_radius, math.radians(heading))
     else:
         path = GaitPath.straight(math.radians(heading))

@@ -92,3 +92,12 @@ def test_walk_bvh_round_trips_the_motion(cli, tmp_path):
     ref = walk(height=1.75, cadence=100, duration=4.0, rate=30.0).clip
     order = [clip.skeleton.index(n) for n in ref.skeleton.names]  # BVH lists joints depth-first
     np.testing.assert_allclose(clip.positions()[:, order], ref.positions(), atol=1e-5)
+
+
+def test_walk_along_waypoints_and_bad_waypoints(cli, tmp_path):
+    r = cli("walk", "--speed", "1.2", "--duration", "5", "--waypoints", "0,0 0,2 2,4", "--out", tmp_path / "w.bvh",
+            "--json")
+    assert r.code == 0, r.err
+    assert r.json()["max_stance_foot_slip_m"] < 1e-3
+    bad = cli("walk", "--duration", "5", "--waypoints", "0,0 1", "--out", tmp_path / "x.bvh")
+    assert bad.code == 2 and "--waypoints" in bad.err

@@ -158,3 +158,13 @@ def test_determinants_shape_the_walk():
     sl = slice(150, 350)
     y = b.curves["pelvis"][sl, 1]
     assert y.max() - y.min() < 0.01  # no compass gait: the pelvis glides level
+
+
+def test_a_spline_path_through_waypoints_is_walked_by_arc_length():
+    path = Path.through([[0.0, 0.0], [0.0, 2.0], [1.5, 3.5], [3.0, 3.5]])
+    r = walk(height=1.75, speed=1.2, duration=7.0, path=path)
+    assert foot_slip(r.clip, _states(r)) < 1e-3
+    p = r.curves["pelvis"][-1]
+    end = path.point(np.array([r.plan.distance]), 0.0, 0.0)[0]
+    assert np.hypot(p[0] - end[0], p[2] - end[2]) < 0.05  # it stops on the path, as far along as it stepped
+    assert path.heading(np.array([r.plan.distance]))[0] > 0.5  # and has turned to follow it
