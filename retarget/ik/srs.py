@@ -127,26 +127,37 @@ class SRSChain:
         p, f = self.projection, self.fallback
         uf, _ = _unit(f - (n @ f)[:, None] * n, np.broadcast_to(f, n.shape))
         u, _ = _unit(p - (n @ p)[:, None] * n, uf)
-        return u, self.side * np.cross(n, u)
+        return u, self.side * _cross(n, u)
 
     def root_family(self, n, theta):
         """R1(psi) = A + cos(psi) B + sin(psi) C for unit targets n (N, 3) at hinge angles theta (N,).
 
         Returns A, B, C (N, 3, 3) and the circle axes u, v (N, 3)."""
         p0 = self.end_rest(theta)
-        a0 = p0 / np.linalg.norm(p0, axis=-1, keepdims=True)
+        a0 = p0 / np.sqrt(np.einsum("ni,ni->n", p0, p0))[:, None]
         d1 = self.d1
         off = d1 - (a0 @ d1)[:, None] * a0
-        bend = self._bend_sign * np.cross(np.array([1.0, 0.0, 0.0]), a0)
-        b0, _ = _unit(off, bend / np.linalg.norm(bend, axis=-1, keepdims=True))
+        # straight limb: the middle joint sits on the side the hinge bends to, e_x x a0 = (0, -a0z, a0y)
+        bend = np.stack([np.zeros(len(a0)), -a0[:, 2], a0[:, 1]], axis=-1)
+        bend *= self._bend_sign / np.maximum(np.hypot(a0[:, 1], a0[:, 2]), _EPS)[:, None]
+        b0, _ = _unit(off, bend)
         u, v = self.swivel_basis(n)
-        fr = np.stack([a0, b0, np.cross(a0, b0)], axis=-1)          # rest frame: end direction, middle side
-        ft = np.stack([n, u, np.cross(n, u)], axis=-1)              # target frame at psi = 0
+        fr = np.stack([a0, b0, _cross(a0, b0)], axis=-1)            # rest frame: end direction, middle side
+        ft = np.stack([n, u, self.side * v], axis=-1)              # target frame at psi = 0 (n x u = side v)
         r0 = ft @ np.swapaxes(fr, -1, -2)
         a = n[:, :, None] * np.einsum("ni,nij->nj", n, r0)[:, None, :]   # n n^T R0: the part psi leaves alone
         b = r0 - a
-        c = self.side * np.cross(n[:, :, None], r0, axis=1)             # [n]x R0, column by column
+        # [n]x R0, column by column, times side
+        n0, n1, n2 = (self.side * n[:, i, None] for i in range(3))
+        c = np.stack([n1 * r0[:, 2] - n2 * r0[:, 1], n2 * r0[:, 0] - n0 * r0[:, 2], n0 * r0[:, 1] - n1 * r0[:, 0]],
+                     axis=1)
         return a, b, c, u, v
+
+
+def _cross(a, b):
+    """Row-wise cross products of (N, 3) arrays (np.cross's generality costs more than the arithmetic here)."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=-1)
 
 
 def wrap_pm(x):
