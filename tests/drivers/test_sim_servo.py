@@ -368,3 +368,22 @@ def test_mixed_models_on_one_bus_must_share_the_protocol(xbus):
     assert struct.unpack("<H", st.params[:2])[0] == 1020 and s.model.name == "xm430-w350"
     with pytest.raises(BusError, match="cannot join this bus"):
         xbus.add_servo(8, "sts3215")
+
+
+def test_feetech_goal_speed_and_acceleration(clock):
+    bus = SimBus("feetech-sts", "sts3215", "1", clock=clock)
+    for pkt in (ft.write(1, 40, b"\x01"), ft.write(1, 46, (500).to_bytes(2, "little")),     # 500 steps/s
+                ft.write(1, 41, b"\x0a"),                                                     # 10 x 100 steps/s^2
+                ft.write(1, 42, (3500).to_bytes(2, "little"))):
+        bus.write(pkt)
+    clock.advance(0.25)                                      # accelerating: 1000 steps/s^2 for 0.25 s
+    bus.write(ft.read(1, 56, 2))
+    frames = ft.split(bus.read())[0]
+    assert int.from_bytes(ft.decode_status(frames[-1]).params, "little") == pytest.approx(
+        2048 + 0.5 * 1000 * 0.25 ** 2, abs=3)
+    clock.advance(1.0)                                       # reached 500 steps/s at 0.5 s, then cruising
+    bus.write(ft.read(1, 56, 4))
+    (st,) = [ft.decode_status(f) for f in ft.split(bus.read())[0]]
+    pos, speed = int.from_bytes(st.params[:2], "little"), int.from_bytes(st.params[2:], "little")
+    assert speed == 500
+    assert pos == pytest.approx(2048 + 0.5 * 1000 * 0.5 ** 2 + 500 * 0.75, abs=3)
