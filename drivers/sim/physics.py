@@ -24,7 +24,6 @@ OVERLOAD_TIME = 1.0        # s of load at or above stall torque before the overl
 STALL_CURRENT = {"xm430-w350": 2.3, "xm540-w270": 4.4, "xl330-m288": 1.47, "sts3215": 2.7}
 
 
-
 class ServoPhysics:
     """Motion, load, temperature and alarms of :class:`~.servo.SimServo` (which provides memory and geometry)."""
 
