@@ -14,7 +14,6 @@ import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
-import numpy as np  # noqa: E402
 
 from _common import best_of, machine  # noqa: E402
 from rig import humanoid  # noqa: E402

@@ -73,7 +73,8 @@ def walk_cmd(
     _check_out(out)
     if plot is not None and plot.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise RetargetError(f"--plot must be a .png, .pdf or .svg file, got {str(plot)!r}")
-    given = [n for n, v in (("--speed", speed), ("--step-length", step_length), ("--cadence", cadence)) if v is not None]
+    asked = (("--speed", speed), ("--step-length", step_length), ("--cadence", cadence))
+    given = [n for n, v in asked if v is not None]
     if len(given) > 1:
         raise RetargetError(f"give one of --speed, --step-length or --cadence, not {' and '.join(given)}")
     if height is not None and profile is not None:

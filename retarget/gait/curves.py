@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..splines import ArcLength, cardinal, kochanek_bartels
-from .phases import HEEL_OFF, HEEL_ROCKER, SWING, LegPhase, StepPlan
+from .phases import HEEL_ROCKER, SWING, LegPhase, StepPlan
 
 
 def swing_distance(u, ramp: float = 0.35) -> np.ndarray:

@@ -18,7 +18,7 @@ from ..ik import Limb
 from ..splines import cardinal, kochanek_bartels
 from .determinants import Determinants
 from .params import run_timing
-from .phases import LEFT, RIGHT
+from .phases import LEFT
 from .walk import LEGS, Walker, WalkResult
 
 G = 9.81

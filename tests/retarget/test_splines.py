@@ -84,7 +84,8 @@ def test_derivatives_match_finite_differences():
     t = np.linspace(0.05, 3.0, 60)
     h = 1e-5
     v1 = kochanek_bartels(times, vals, t, 0.2, 0.0, -0.3, derivative=1)  # continuity 0: C1 at the keys
-    fd = (kochanek_bartels(times, vals, t + h, 0.2, 0.0, -0.3) - kochanek_bartels(times, vals, t - h, 0.2, 0.0, -0.3)) / (2 * h)
+    kb = lambda x: kochanek_bartels(times, vals, x, 0.2, 0.0, -0.3)  # noqa: E731
+    fd = (kb(t + h) - kb(t - h)) / (2 * h)
     np.testing.assert_allclose(v1, fd, atol=1e-4)
 
 

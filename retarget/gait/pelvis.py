@@ -1,0 +1,172 @@
+"""The pelvis of a walk (seed 7.4.2): its path distance, keyframed rotation, tilt and sideways sway, and its
+height, which rides as high as the legs reach (compass gait) with crests lowered by the stance knee's flexion.
+A mixin of :class:`retarget.gait.walk.Walker`, which provides the body (limbs, feet, root, rate).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from rig.rotation import axis_matrix
+
+from ..splines import kochanek_bartels
+from . import determinants as dt
+from .phases import LEFT, SWING
+
+LEGS = (LEFT, 1)  # left, right
+
+
+def smooth_upper(x: np.ndarray, half: int) -> np.ndarray:
+    """A smooth curve (F,) at or above ``x`` (F,): the running maximum over +-half frames, then the running mean
+    over the same window (each mean only averages maxima that already cover the centre frame)."""
+    if half < 1 or len(x) < 2:
+        return x
+    pad = np.pad(x, half, mode="edge")
+    win = np.lib.stride_tricks.sliding_window_view(pad, 2 * half + 1)
+    dil = np.pad(win.max(axis=1), half, mode="edge")
+    return np.lib.stride_tricks.sliding_window_view(dil, 2 * half + 1).mean(axis=1)
+
+
+class PelvisCurves:
+    """Pelvis curves for a walker (see the module docstring)."""
+
+    def _pelvis(self, plan, t, det, path, feet, lead=None):
+        tm = plan.timing
+        nf = len(t)
+        # lead (front ankle ahead of the pelvis at each strike): the one that lets the pelvis ride highest
+        unit = tm.step_length_m + tm.speed_mps * tm.t_ds_s
+        leads = np.linspace(0.2, 0.6, 17) * unit
+        if "s0" not in self._cache:  # the same in both passes: keyframed curves that do not depend on the feet
+            s0 = dt.pelvis_distance(plan, t, 0.0)
+            c = self._cache
+            c["s0"], c["g"] = s0, s0 - dt.pelvis_distance(plan, t, 1.0)  # s_p is linear in the lead
+            c["yaw"] = dt.pelvic_rotation(plan, t, det.pelvic_rotation)
+            c["roll"] = dt.pelvic_tilt(plan, t, det.pelvic_tilt)
+            if det.zmp_lateral is None:
+                c["lat"] = dt.lateral_displacement(plan, t, det.lateral_fraction * self.leg_length, det.lateral_hold)
+            else:
+                c["lat"] = dt.zmp_lateral_displacement(plan, t, abs(self.feet[LEFT].ankle[0] - self.root[0]),
+                                                       det.zmp_lateral, self.com_height, self.rate)
+        s0, g, yaw, roll, lat = (self._cache[k] for k in ("s0", "g", "yaw", "roll", "lat"))
+        if lead is not None:
+            pass
+        elif det.lead_fraction is None:
+            # searched on every few frames of the middle of the walk (the steady gait decides it)
+            k = np.arange(int(0.3 * nf), int(0.7 * nf) + 1, max(1, int(round(0.02 * self.rate))))
+            cand = s0[None, k] - leads[:, None] * g[None, k]
+            sub = {leg: {"ankle": feet[leg]["ankle"][k], "state": feet[leg]["phase"].state[k]} for leg in LEGS}
+            ymax = self._ymax(path, cand, yaw[k], roll[k], lat[k], det, sub, rotations=False)[0]
+            lead = leads[int(np.argmax(ymax.min(axis=1)))]
+        else:
+            lead = det.lead_fraction * unit
+        s_p = s0 - lead * g
+        sub = {leg: {"ankle": feet[leg]["ankle"], "state": feet[leg]["phase"].state} for leg in LEGS}
+        ymax, root0, r_root = self._ymax(path, s_p[None], yaw, roll, lat, det, sub)
+        y = self._pelvis_height(plan, t, det, feet, ymax[0], root0[0], r_root[0])
+        root = root0[0].copy()
+        root[:, 1] = y
+        base = np.zeros((nf, 4, 4))
+        base[:, :3, :3] = r_root[0]
+        base[:, :3, 3] = root + np.einsum("fij,j->fi", r_root[0], self.sacro_offset)
+        base[:, 3, 3] = 1.0
+        return {"root": root, "r_root": r_root[0], "base": base, "distance": s_p, "yaw": yaw, "roll": roll,
+                "heading": path.heading(s_p),
+                "lateral": lat, "lead": lead, "ymax": ymax[0]}
+
+    def _ymax(self, path, s_p, yaw, roll, lat, det, feet, rotations: bool = True):
+        """For candidate pelvis distance curves (C, F): the highest root (C, F) both legs reach, the root at
+        height 0 (C, F, 3) and (with ``rotations``) the root rotations (C, F, 3, 3). ``feet``: per leg the ankle
+        targets (F, 3) and phase states (F,)."""
+        psi = path.heading(s_p)
+        c, s = np.cos(psi), np.sin(psi)
+        g = path.point(s_p, 0.0, 0.0)
+        rz = self.root[2]
+        root0 = g + np.stack([c * lat + s * rz, np.zeros_like(c), -s * lat + c * rz], -1)
+        r_root = None
+        if rotations:
+            r_root = axis_matrix(1, psi + yaw) @ axis_matrix(2, roll) @ axis_matrix(0, det.pelvis_pitch)
+        cy, sy = np.cos(psi + yaw), np.sin(psi + yaw)
+        cr, sr = np.cos(roll), np.sin(roll)
+        cp, sp = np.cos(det.pelvis_pitch), np.sin(det.pelvis_pitch)
+        ymax = np.full(s_p.shape, np.inf)
+        for leg in LEGS:
+            h = self.hip_offset[leg]
+            # R_y(psi + yaw) R_z(roll) R_x(pitch) h, written out: the search runs it for many candidates
+            x1, y1, z1 = h[0], cp * h[1] - sp * h[2], sp * h[1] + cp * h[2]
+            x2, y2 = cr * x1 - sr * y1, sr * x1 + cr * y1
+            hx, hz = cy * x2 + sy * z1, -sy * x2 + cy * z1
+            a = feet[leg]["ankle"]
+            dx, dz = a[:, 0] - root0[..., 0] - hx, a[:, 2] - root0[..., 2] - hz
+            dy = a[:, 1] - y2
+            h2 = dx * dx + dz * dz
+            # a swinging leg may straighten fully (terminal swing); a stance leg keeps a little bend
+            r = np.where(feet[leg]["state"] == SWING, self.reach(leg, 0.0),
+                         self.reach(leg, det.heel_strike_knee_flexion))
+            yl = np.where(h2 < r * r, dy + np.sqrt(np.maximum(r * r - h2, 0.0)), dy)
+            ymax = np.minimum(ymax, yl)
+        return ymax, root0, r_root
+
+    def _pelvis_height(self, plan, t, det, feet, ymax, root0, r_root):
+        """Root height (F,) m: crests where the stance knee bends ``stance_knee_flexion``, troughs where the legs'
+        reach allows in double support, never higher than either leg can reach (compass gait)."""
+        nf = len(t)
+        fi = lambda tt: np.clip(np.round(np.asarray(tt) * (nf - 1) / t[-1]).astype(int), 0, nf - 1)  # noqa: E731
+        if plan.timing.t_ds_s <= 0:
+            return self._running_height(plan, t, det, ymax, fi)
+        mid = fi(plan.lift + 0.5 * (plan.strike - plan.lift))
+        stance_leg = 1 - plan.leg
+        y_mid = np.empty(plan.steps)
+        for leg in LEGS:
+            m = stance_leg == leg
+            k = mid[m]
+            hip0 = root0[k] + np.einsum("fij,j->fi", r_root[k], self.hip_offset[leg])
+            d = feet[leg]["ankle"][k] - hip0
+            r = self.reach(leg, det.stance_knee_flexion)
+            y_mid[m] = d[:, 1] + np.sqrt(np.maximum(r * r - d[:, 0] ** 2 - d[:, 2] ** 2, 0.0))
+        y_mid = np.minimum(y_mid, ymax[mid])
+        ds_a = fi(plan.strike)
+        ds_b = fi(np.concatenate([plan.lift[1:], [plan.t_end]]))
+        y_ds = np.array([ymax[a:b + 1].min() for a, b in zip(ds_a, ds_b)])  # one per step, not per frame
+        stand = min(self.reach(leg, det.stand_knee_flexion) for leg in LEGS)
+        rest_gap = self.root[1] - self.feet[LEFT].ankle[1]  # root above the ankle at rest, legs straight
+        y_stand = self.feet[LEFT].ankle[1] + rest_gap - (self.reach(LEFT, 0.0) - stand)
+        y_stand = min(y_stand, float(ymax[0]), float(ymax[-1]))
+        y_first = float(ymax[:fi(plan.lift[0]) + 1].min())
+        if not det.compass_gait:
+            flat = min(y_mid.min(), y_ds.min())
+            y_mid[:], y_ds[:] = flat, flat
+        times = np.concatenate([[0.0, 0.5 * plan.lift[0]], t[mid], 0.5 * (t[ds_a] + t[ds_b])[:-1], [plan.t_end]])
+        vals = np.concatenate([[y_stand, min(y_stand, y_first)], y_mid, y_ds[:-1], [y_stand]])
+        order = np.argsort(times, kind="stable")
+        times, vals = times[order], vals[order]
+        keep = np.concatenate([[True], np.diff(times) > 1e-9])
+        y = kochanek_bartels(times[keep], vals[keep], t, end_tangent="zero")
+        # lower the curve smoothly wherever it would overreach (a plain clamp would kink it: ZMP spikes)
+        over = np.maximum(y - ymax, 0.0)
+        y = y - smooth_upper(over, max(1, int(round(0.05 * self.rate))))
+        return np.minimum(y, ymax)
+
+    def _running_height(self, plan, t, det, ymax, fi):
+        """Root height (F,) of a run: ballistic over each flight (apex g t_f^2 / 8 above take-off), lowest at
+        mid-stance where the stance knee gives, legs near straight at strike and take-off."""
+        tm = plan.timing
+        t_f = -tm.t_ds_s
+        contact = fi(np.concatenate([plan.lift, plan.strike]))
+        y_c = float(ymax[contact].min())
+        apex = y_c + 9.81 * t_f ** 2 / 8.0
+        nxt = np.concatenate([plan.lift[1:], [plan.t_end]])
+        flight_mid = 0.5 * (nxt[:-1] + plan.strike[:-1])
+        stance_mid = 0.5 * (plan.strike[:-2] + plan.lift[2:])
+        drop = y_c - (self.root[1] - (self.reach(LEFT, 0.0) - self.reach(LEFT, det.stance_knee_flexion)))
+        drop = max(drop, 0.03 * self.leg_length)
+        stand = self.root[1] - (self.reach(LEFT, 0.0) - self.reach(LEFT, det.stand_knee_flexion))
+        w = dt.ramp_weights(plan)
+        times = np.concatenate([[0.0], plan.lift, plan.strike, flight_mid, stance_mid, [plan.t_end]])
+        vals = np.concatenate([[min(stand, y_c)], np.full(2 * plan.steps, y_c), y_c + (apex - y_c) * w[1:],
+                               y_c - drop * w[1:-1], [min(stand, y_c)]])
+        order = np.argsort(times, kind="stable")
+        times, vals = times[order], vals[order]
+        keep = np.concatenate([[True], np.diff(times) > 1e-9])
+        y = kochanek_bartels(times[keep], vals[keep], t, end_tangent="zero")
+        over = np.maximum(y - ymax, 0.0)
+        y = y - smooth_upper(over, max(1, int(round(0.03 * self.rate))))
+        return np.minimum(y, ymax)
