@@ -208,17 +208,26 @@ def _skeleton(g, joints, glob, parent, path, name_map):
     return skel, pos
 
 
-def write_gltf(skin: Skin, path: str | os.PathLike, names: list[str] | None = None) -> None:
-    """Write ``skin`` (bound to a skeleton) as a binary glTF: joints as nodes at their rest offsets, inverse bind
-    matrices, JOINTS_0/WEIGHTS_0. ``names`` overrides the joint names written (e.g. Mixamo names)."""
+def write_gltf(skin: Skin, path: str | os.PathLike, names: list[str] | None = None, armature=None) -> None:
+    """Write ``skin`` (bound to a skeleton) as a binary glTF (or .gltf with the buffer inline): joints as nodes at
+    their rest offsets, inverse bind matrices, JOINTS_0/WEIGHTS_0. ``names`` overrides the joint names written
+    (e.g. Mixamo names). ``armature`` (4, 4) hangs the skeleton and mesh under a node with that transform, the
+    way exporters write a Z-up or centimetre rig (mesh and joints are stored in its frame; the world is the same)."""
     import pygltflib as G
     skel = skin.skeleton
     if skel is None:
         raise RigError("only a skin bound to a skeleton can be written as glTF")
     names = list(skel.names) if names is None else list(names)
     nj = len(skel)
-    arrays = [skin.vertices.astype("<f4"), skin.joints.astype("<u2"), skin.weights.astype("<f4"),
-              skin.faces.reshape(-1).astype("<u4"), skin.inverse_bind.transpose(0, 2, 1).astype("<f4")]  # column-major
+    a = np.eye(4) if armature is None else np.asarray(armature, float).reshape(4, 4)
+    ai = np.linalg.inv(a)
+    verts = skin.vertices @ ai[:3, :3].T + ai[:3, 3]                  # the mesh in the armature's frame
+    bind_world = np.linalg.inv(skin.inverse_bind)                     # joint globals at rest ...
+    joint_global = bind_world.copy()
+    joint_global[:, :3, :3] = joint_global[:, :3, :3] @ a[:3, :3]    # ... as the armature's nodes leave them
+    ibm = np.linalg.inv(joint_global) @ a                             # mesh (armature frame) -> joint
+    arrays = [verts.astype("<f4"), skin.joints.astype("<u2"), skin.weights.astype("<f4"),
+              skin.faces.reshape(-1).astype("<u4"), ibm.transpose(0, 2, 1).astype("<f4")]  # column-major
     blob, views, accessors = b"", [], []
     specs = [(G.FLOAT, "VEC3", G.ARRAY_BUFFER), (G.UNSIGNED_SHORT, "VEC4", G.ARRAY_BUFFER),
              (G.FLOAT, "VEC4", G.ARRAY_BUFFER), (G.UNSIGNED_INT, "SCALAR", G.ELEMENT_ARRAY_BUFFER),
@@ -232,13 +241,18 @@ def write_gltf(skin: Skin, path: str | os.PathLike, names: list[str] | None = No
             acc.min, acc.max = arr.min(axis=0).tolist(), arr.max(axis=0).tolist()
         accessors.append(acc)
         blob += data + b"\0" * (-len(data) % 4)
-    off = skel.offsets
+    off = skel.offsets @ ai[:3, :3].T                                  # offsets in the armature's frame
+    off[0] = ai[:3, :3] @ skel.centers[0] + ai[:3, 3]
     nodes = [G.Node(name=names[j], translation=off[j].tolist(),
                     children=[int(c) for c in np.flatnonzero(skel.parents == j)]) for j in range(nj)]
     nodes.append(G.Node(name="body", mesh=0, skin=0))
+    top = [0, nj]
+    if armature is not None:
+        nodes.append(G.Node(name="Armature", matrix=a.T.reshape(-1).tolist(), children=[0, nj]))
+        top = [nj + 1]
     prim = G.Primitive(attributes=G.Attributes(POSITION=0, JOINTS_0=1, WEIGHTS_0=2), indices=3, mode=4)
     gl = G.GLTF2(asset=G.Asset(version="2.0", generator="marionette"), scene=0,
-                 scenes=[G.Scene(nodes=[0, nj])], nodes=nodes, meshes=[G.Mesh(primitives=[prim])],
+                 scenes=[G.Scene(nodes=top)], nodes=nodes, meshes=[G.Mesh(primitives=[prim])],
                  skins=[G.Skin(joints=list(range(nj)), inverseBindMatrices=4, skeleton=0)],
                  accessors=accessors, bufferViews=views, buffers=[G.Buffer(byteLength=len(blob))])
     gl.set_binary_blob(blob)

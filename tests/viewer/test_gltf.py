@@ -65,3 +65,20 @@ def test_a_broken_or_missing_file_is_refused_naming_it(tmp_path):
         read_gltf(bad)
     with pytest.raises(RigError, match="no such"):
         read_gltf(tmp_path / "missing.glb")
+
+
+def test_a_z_up_centimetre_armature_is_read_in_metres_y_up(tmp_path, skin, skeleton):
+    """Exporters often hang the rig under a node turned to Z-up and scaled to centimetres."""
+    import pygltflib
+
+    from rig.rotation import axis_matrix
+    armature = np.eye(4)
+    armature[:3, :3] = axis_matrix(0, -np.pi / 2) * 0.01
+    path = tmp_path / "exported.glb"
+    write_gltf(skin, path, names=mixamo_names(skeleton), armature=armature)
+    stored = pygltflib.GLTF2().load(str(path)).accessors[0]
+    assert max(stored.max) > 100              # the file's own numbers really are centimetres
+    got = read_gltf(path)
+    assert got.skeleton.names == skeleton.names
+    assert np.abs(got.skeleton.centers - skeleton.centers).max() < 1e-6
+    assert np.abs(got.vertices - skin.vertices).max() < 1e-5
