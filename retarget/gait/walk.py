@@ -53,7 +53,9 @@ class Walker(PelvisCurves):
                 if n not in skeleton:
                     raise RetargetError(f"walking needs joint {n!r}, which skeleton {skeleton.name!r} lacks")
             for n in names[4:]:
-                skeleton.site(n)
+                if n not in {x.name for x in skeleton.sites}:
+                    raise RetargetError(f"walking needs the foot site {n!r} (heel and toe tip of each foot), which "
+                                        f"skeleton {skeleton.name!r} lacks")
         self.skeleton = sk = skeleton
         self.limbs = {leg: Limb(sk, *LEGS[leg][:3]) for leg in LEGS}
         sites = {s.name: sk.centers[s.joint] + s.offset for s in sk.sites}

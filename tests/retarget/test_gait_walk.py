@@ -168,3 +168,17 @@ def test_a_spline_path_through_waypoints_is_walked_by_arc_length():
     end = path.point(np.array([r.plan.distance]), 0.0, 0.0)[0]
     assert np.hypot(p[0] - end[0], p[2] - end[2]) < 0.05  # it stops on the path, as far along as it stepped
     assert path.heading(np.array([r.plan.distance]))[0] > 0.5  # and has turned to follow it
+
+
+def test_a_loa2_body_walks_too():
+    from rig import humanoid
+    r = walk(skeleton=humanoid(2, 1.6), cadence=105, duration=5.0)
+    assert foot_slip(r.clip, _states(r)) < 1e-3
+    assert swing_clearance(r.clip, _states(r), _ground(r)) >= -1e-9
+
+
+def test_a_skeleton_without_feet_is_refused_by_name():
+    from rig import humanoid
+    from retarget import RetargetError
+    with pytest.raises(RetargetError, match="l_hip"):
+        walk(skeleton=humanoid(0), duration=5.0)
