@@ -273,5 +273,6 @@ def walk(*, height: float = 1.75, skeleton: Skeleton | None = None, speed=None, 
     """A human walk: one of ``speed`` (m/s), ``step_length`` (m) or ``cadence`` (steps/min) and the rest follow
     (eqs. 7.16-7.21) for a body of ``height`` m (the built-in H-Anim LOA 1 humanoid unless ``skeleton``)."""
     sk = humanoid(1, height) if skeleton is None else skeleton
+    walker = Walker(sk)  # first: a body that cannot walk is the clearer error
     tm = make_timing(sk.height, speed=speed, step_length=step_length, cadence=cadence, t_ds=t_ds)
-    return Walker(sk).walk(tm, duration, rate, determinants, path)
+    return walker.walk(tm, duration, rate, determinants, path)
