@@ -100,6 +100,24 @@ class _Problem:
     """The state of one batched solve between its set-up and its swivel choice."""
 
 
+def _merge(a: _Problem, b: _Problem, take) -> _Problem:
+    """Rows of ``b`` where ``take`` (N,), else of ``a``: every per-target array, the families included."""
+    def pick(x, y):
+        if isinstance(x, np.ndarray) and x.ndim and x.shape[0] == len(take):
+            return np.where(take.reshape((-1,) + (1,) * (x.ndim - 1)), y, x)
+        return x
+    out = _Problem()
+    for key, x in a.__dict__.items():
+        y = b.__dict__[key]
+        if key == "joints":
+            out.joints = [(jx[0],) + tuple(pick(p, q) for p, q in zip(jx[1:], jy[1:])) for jx, jy in zip(x, y)]
+        elif isinstance(x, tuple):
+            setattr(out, key, tuple(pick(p, q) for p, q in zip(x, y)))
+        else:
+            setattr(out, key, pick(x, y))
+    return out
+
+
 class Limb:
     """An SRS limb (root spherical joint, middle hinge about local x, end spherical joint) of a rig skeleton.
 
@@ -232,6 +250,16 @@ class Limb:
     def _solve_batch(self, g, orientations, aim, axis, swivel, reference, base):
         pb = self._problem(g, orientations, aim, axis, reference, base)
         psi, feasible = self._choose(pb, swivel if pb.pref is None else pb.pref)
+        redo = ~feasible & pb.other
+        if redo.any():
+            # a limb whose reach is not monotonic in the hinge has a second hinge angle for the same distance;
+            # where the first admits no swivel within the limits, the second may
+            pb2 = self._problem(g, orientations, aim, axis, reference, base, other=True)
+            psi2, feasible2 = self._choose(pb2, swivel if pb2.pref is None else pb2.pref)
+            take = redo & feasible2
+            if take.any():
+                pb = _merge(pb, pb2, take)
+                psi, feasible = np.where(take, psi2, psi), feasible | take
         return self._finish(pb, psi, feasible)
 
     #: subclasses with their own swivel rule turn the scalar path off
@@ -257,7 +285,7 @@ class Limb:
         return np.array(q), SolveInfo(np.bool_(reached), np.float64(miss), np.bool_(ok), np.float64(psi),
                                       np.array(angles), np.float64(err), np.float64(ori))
 
-    def _problem(self, g, orientations, aim, axis, reference, base) -> "_Problem":
+    def _problem(self, g, orientations, aim, axis, reference, base, other: bool = False) -> "_Problem":
         """Everything up to the swivel choice: targets in the base frame, hinge angle, swivel families."""
         n = g.shape[0]
         pb = _Problem()
@@ -284,7 +312,7 @@ class Limb:
             wn = np.linalg.norm(w, axis=1, keepdims=True)
             w = np.where(wn > 1e-12, w / np.where(wn > 1e-12, wn, 1.0), h)
             goal = _rotation_between(h, w)
-        theta = ch.hinge_angle(dc)
+        theta, has_other = ch.hinge_angle(dc, other)
         a, b, c, u, v = ch.root_family(nd, theta)
         rh = hinge_matrix(theta)
         joints = [(self.root_limits, a, b, c)]
@@ -300,7 +328,7 @@ class Limb:
                 e = np.einsum("nij,nj->ni", np.swapaxes(rot, -1, -2), e - origin)
             pb.pref = self.swivel_of(e, gc, nd, u, v)
         pb.__dict__.update(n=n, g=g, goal=goal, oriented=orientations is not None, nd=nd, dc=dc, dist=dist,
-                           theta=theta, abc=(a, b, c), rh=rh, joints=joints)
+                           theta=theta, abc=(a, b, c), rh=rh, joints=joints, other=has_other)
         return pb
 
     def _choose(self, pb, preferred):

@@ -84,15 +84,21 @@ class SRSChain:
         """Root-to-end distance (m) at hinge angle(s) theta (rad)."""
         return np.sqrt(np.maximum(self.k0 + 2.0 * self.rho * np.cos(np.asarray(theta) - self.phi), 0.0))
 
-    def hinge_angle(self, dist):
-        """Hinge angles (N,) within the limits that put the end at distance ``dist`` (N,) (already in reach)."""
+    def hinge_angle(self, dist, other: bool = False):
+        """Hinge angles (N,) within the limits that put the end at distance ``dist`` (N,) (already in reach).
+
+        Two hinge angles give each distance; when the limits admit both (a limb whose reach is not monotonic in
+        the hinge), ``other=True`` returns the second one, and the first one where there is no second.
+        Returns (theta (N,), has_other (N,) bool)."""
+        n = np.shape(dist)
         if self.rho < _EPS:  # the distance does not depend on the hinge (d2 along the hinge axis)
-            return np.full(np.shape(dist), np.clip(0.0, self.hinge_lower, self.hinge_upper))
+            return np.full(n, np.clip(0.0, self.hinge_lower, self.hinge_upper)), np.zeros(n, bool)
         c = np.clip((np.asarray(dist) ** 2 - self.k0) / (2.0 * self.rho), -1.0, 1.0)
         w = np.arccos(c)
         lo, span = self.hinge_lower, self.hinge_span
         if span >= TWO_PI:
-            return wrap_pm(self.phi + w)
+            both = w > 1e-9
+            return wrap_pm(self.phi + np.where(other & both, -w, w)), both
         r1 = (self.phi + w - lo) % TWO_PI
         r2 = (self.phi - w - lo) % TWO_PI
         # distance outside the interval, measured to its nearer end around the circle
@@ -100,10 +106,12 @@ class SRSChain:
         o1 = np.minimum(o1, np.where(o1 > 0, TWO_PI - r1, 0.0))
         o2 = np.maximum(r2 - span, 0.0)
         o2 = np.minimum(o2, np.where(o2 > 0, TWO_PI - r2, 0.0))
-        r = np.where(o2 < o1, r2, r1)
+        first2 = o2 < o1
+        both = (o1 <= 1e-12) & (o2 <= 1e-12) & (np.abs(r1 - r2) > 1e-9)
+        r = np.where(first2 != (other & both), r2, r1)
         # rounding can leave the root a hair outside; clamp to the nearer limit
         r = np.where(r > span, np.where(r - span < TWO_PI - r, span, 0.0), r)
-        return lo + r
+        return lo + r, both
 
     def end_rest(self, theta):
         """End-joint positions (N, 3) in the root's frame with R1 = I: d1 + R_x(theta) d2."""

@@ -1,6 +1,8 @@
 """The SRS Limb: exact inverse of forward kinematics, limits, swivel modes, reach, degenerate targets."""
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from rig import forward_kinematics, humanoid
 from rig.rotation import euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_identity, quat_to_matrix
@@ -289,3 +291,33 @@ def test_large_batches_in_chunks_and_threads_give_the_same_answer():
     # one orientation and one swivel for every target are broadcast, not sliced
     q3, i3 = limb.solve(x, np.eye(3), swivel=0.5)
     assert q3.shape == (n, 3, 4) and np.all(within_limits(limb, q3))
+
+
+def _custom_skeleton(d1, d2, hinge):
+    """A 4-joint chain (parent, root, middle, end) with the given rest offsets and hinge range."""
+    from rig import Skeleton
+    c = np.array([[0.0, 1.0, 0.0], [0.1, 0.9, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]])
+    c[2] = c[1] + d1
+    c[3] = c[2] + d2
+    lo = np.array([[-np.pi] * 3, [-1.5, -1.0, -0.8], [hinge[0], 0, 0], [-0.9, -0.6, -0.7]])
+    hi = np.array([[np.pi] * 3, [1.2, 1.0, 1.4], [hinge[1], 0, 0], [0.8, 0.6, 0.5]])
+    return Skeleton(["base", "l_a", "l_b", "l_c"], [-1, 0, 1, 2], c, lo, hi, name="custom")
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6), st.floats(0.05, 2.0), st.floats(0.05, 2.0),
+       st.sampled_from([(0.0, 2.6), (-2.6, 0.0), (-0.5, 1.5)]), st.integers(0, 2**31))
+def test_any_limb_geometry_is_solved_exactly(dirs, l1, l2, hinge, seed):
+    d1, d2 = np.array(dirs[:3]), np.array(dirs[3:])
+    assume(np.linalg.norm(d1) > 0.1 and np.linalg.norm(d2) > 0.1)
+    d1, d2 = d1 / np.linalg.norm(d1) * l1, d2 / np.linalg.norm(d2) * l2
+    # a hinge axis along a segment makes the reach independent of the hinge; keep the segments off the x axis
+    assume(np.hypot(d2[1], d2[2]) > 0.05 * l2 and np.hypot(d1[1], d1[2]) > 0.05 * l1)
+    limb = Limb(_custom_skeleton(d1, d2, hinge), "l_a", "l_b", "l_c")
+    q0, g0 = random_poses(limb, 64, np.random.default_rng(seed))
+    x = limb.forward(q0)
+    for goal in (None, g0):
+        q, info = limb.solve(x, goal)
+        assert np.all(info.ok)
+        assert np.abs(limb.forward(q) - x).max() < 1e-9 * max(1.0, l1 + l2)
+        assert np.all(within_limits(limb, q))
