@@ -128,7 +128,7 @@ def default_latency_ms(port: str) -> float:
     if "://" in port:
         return 2.0
     if port.startswith("/dev/pts/"):  # a simulator in another thread or process: allow for it being scheduled late
-        return 10.0
+        return 20.0
     return 16.0
 
 

@@ -38,6 +38,23 @@ def _position_tables(length: int) -> np.ndarray:
     return t
 
 
+_RESIDUE: dict[int, np.ndarray] = {}
+
+
+def crc_residue_rows(packets: np.ndarray) -> np.ndarray:
+    """(N,) uint16, zero where a whole packet (CRC low, high byte last) carries the right CRC: its body's CRC
+    xor-ed with the CRC it carries, in one table gather and one reduction."""
+    n, length = packets.shape
+    t = _RESIDUE.get(length)
+    if t is None:
+        t = np.zeros((length, 256), np.uint16)
+        t[:-2] = _position_tables(length - 2)
+        t[-2] = np.arange(256)
+        t[-1] = np.arange(256) << 8
+        _RESIDUE[length] = t
+    return np.bitwise_xor.reduce(t[np.arange(length), packets], axis=1)
+
+
 def crc16_rows(rows: np.ndarray) -> np.ndarray:
     """ROBOTIS CRC-16 (poly 0x8005, init 0, no reflection) of each row of an (N, L) uint8 array, all at once.
 
@@ -81,20 +98,25 @@ class Dynamixel2Bus(SdkBus):
         n, length = len(ids), 11 + size
         if len(buf) != n * length:
             return None
-        a = np.frombuffer(buf, np.uint8).reshape(n, length)
         key = (tuple(ids), size)
-        head = self._heads.get(key)
-        if head is None:  # FF FF FD 00 | ID | LEN_L LEN_H | 0x55, the same for every cycle of this group
-            head = np.zeros((n, 8), np.uint8)
-            head[:, :4] = (0xFF, 0xFF, 0xFD, 0x00)
-            head[:, 4], head[:, 5], head[:, 7] = ids, size + 4, 0x55
-            self._heads = {key: head}
-        if not np.array_equal(a[:, :8], head):
+        check = self._heads.get(key)
+        if check is None:
+            # FF FF FD 00 | ID | LEN_L LEN_H | 0x55 is the same every cycle for one group: a template and a mask
+            tmpl = np.zeros((n, length), np.uint8)
+            tmpl[:, :4] = (0xFF, 0xFF, 0xFD, 0x00)
+            tmpl[:, 4], tmpl[:, 5], tmpl[:, 7] = ids, size + 4, 0x55
+            mask = np.zeros((n, length), np.uint8)
+            mask[:, :8] = 0xFF
+            check = (tmpl.ravel(), mask.ravel())
+            self._heads = {key: check}
+        flat = np.frombuffer(buf, np.uint8)
+        if ((flat ^ check[0]) & check[1]).any():
             return None
-        crc = a[:, -2:].copy().view("<u2")[:, 0]
-        if not np.array_equal(crc16_rows(a[:, :-2]), crc):
+        a = flat.reshape(n, length)
+        if crc_residue_rows(a).any():
             return None
-        self.row_status(ids, a[:, 8], "sync read")
+        if a[:, 8].any() or self.alarms:
+            self.row_status(ids, a[:, 8], "sync read")
         return a[:, 9:9 + size]
 
     def sync_read_tx(self, ids, addr, size) -> int:

@@ -8,7 +8,6 @@ The protocol files say where the id, error byte and data sit in a status packet.
 from __future__ import annotations
 
 import threading
-import time
 from typing import Sequence
 
 import numpy as np
@@ -138,20 +137,13 @@ class SdkBus(Bus):
                 self.status(i, e, what)
 
     def read_exact(self, n: int) -> bytes:
-        """Up to ``n`` bytes, waiting no longer than the SDK's packet deadline set by the last instruction.
-
-        Once replies have started to come, the rest cannot arrive faster than the wire carries them: sleeping
-        through most of that time instead of waking for every few bytes keeps the cycle near the wire limit.
-        """
+        """Up to ``n`` bytes, waiting no longer than the SDK's packet deadline set by the last instruction."""
         h = self.h
         buf = h.readPort(n)
         while len(buf) < n:
             more = h.readPort(n - len(buf))
             if more:
                 buf += more
-                left = (n - len(buf)) * h.tx_time_per_byte * 1e-3  # s still on the wire at the least
-                if left > SLEEP_MIN:  # wake early: a sleep overshoots by up to a few hundred us on a busy machine
-                    time.sleep(left - SLEEP_EARLY)
             elif h.isPacketTimeout():
                 break
         return buf
@@ -247,4 +239,3 @@ class _Prefixed:
 
 
 FEETECH_GLOBAL = threading.RLock()
-SLEEP_MIN, SLEEP_EARLY = 6e-4, 4e-4  # s

@@ -167,7 +167,7 @@ def test_dropped_and_garbled_replies_fail_one_call_not_the_bus(rig):
 
 def test_a_late_reply_is_never_taken_for_the_next_answer(rig):
     sim, bus, _ = rig
-    sim.faults.late, sim.faults.late_s = 1.0, 0.05  # arrives after the driver gave up waiting
+    sim.faults.late, sim.faults.late_s = 1.0, 0.08  # arrives after the driver gave up waiting
     with pytest.raises(NoReply):
         bus.read(1, "Present_Position")
     sim.faults.late = 0.0

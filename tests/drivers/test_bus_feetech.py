@@ -106,7 +106,7 @@ def test_scs_is_big_endian_and_the_global_byte_order_cannot_leak(pty_bus):
 
 def test_a_late_feetech_reply_is_not_read_as_the_next_answer(pty_bus):
     sim, bus, _ = pty_bus("feetech-sts", "sts3215", "1-3")
-    sim.faults.late, sim.faults.late_s = 1.0, 0.05
+    sim.faults.late, sim.faults.late_s = 1.0, 0.08
     with pytest.raises(NoReply):
         bus.read(1, "Present_Position")
     sim.faults.late = 0.0
