@@ -200,6 +200,7 @@ class Walker(PelvisCurves):
             qs, info = limb.solve(f["ankle"][sw], base=pel["base"][sw], reference=ref[sw])
             shank = limb.forward_transforms(qs, pel["base"][sw])[:, 1, :3, :3]
             qs[:, 2] = matrix_to_quat(np.swapaxes(shank, -1, -2) @ f["rot"][sw])
+            f["shank_up"] = shank[:, 1, :]  # the swing shank's world height row, for the toe clearance
             q[sw] = qs
             ok[sw] = info.ok
         return q, ok
@@ -213,7 +214,7 @@ class Walker(PelvisCurves):
             return out
         bump = np.sin(np.pi * ph.u[sw]) ** 2
         qs = q[sw]
-        shank_y = self.limbs[leg].forward_transforms(qs, pel["base"][sw])[:, 1, 1, :3]  # the shank's up row
+        shank_y = f["shank_up"]
         foot = self.feet[leg]
         toe_rel = foot.toe - foot.ball
         ball_rel, heel_rel = foot.ball - foot.ankle, foot.heel - foot.ankle
