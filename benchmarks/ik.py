@@ -99,6 +99,22 @@ def main():
         out["batch"][label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t, "accuracy": accuracy(err),
                                "all_ok": bool(np.all(info.ok))}
 
+    # the 6-DOF servo leg of the shipped simulated humanoid (hip yaw/roll/pitch, knee, ankle pitch/roll)
+    from rig.profile import load_profile
+    from retarget.ik import ServoLimb
+    leg = ServoLimb(load_profile(Path(__file__).resolve().parents[1] / "profiles" / "sim_humanoid.toml"),
+                    "l_hip", "l_knee", "l_ankle")
+    lo = np.array([a.lower for a in leg.actuators])
+    hi = np.array([a.upper for a in leg.actuators])
+    servo = rng.uniform(lo, hi, (args.n, len(lo)))
+    sx, sg = leg.forward_actuators(servo), leg.end_rotation(servo)
+    leg.solve(sx[:1000], sg[:1000])
+    t = best_of(lambda: leg.solve(sx, sg))
+    _, info = leg.solve(sx, sg)
+    out["batch"]["servo_leg_6dof_position_orientation"] = {
+        "n": args.n, "seconds": t, "solves_per_s": args.n / t, "all_ok": bool(np.all(info.ok)),
+        "accuracy": accuracy(np.linalg.norm(leg.forward_actuators(info.actuators) - sx, axis=1))}
+
     single = {}
     k = min(args.single, args.n)
     for label, gg in (("position", None), ("position_orientation", g)):
