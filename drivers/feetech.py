@@ -26,6 +26,7 @@ class FeetechBus(SdkBus):
 
     def packet_handler(self):
         self._frames: dict = {}  # group packets by (kind, ids, addr, size)
+        self._heads: dict = {}
         with FEETECH_GLOBAL:
             return scs.PacketHandler(self.end)
 
@@ -36,14 +37,24 @@ class FeetechBus(SdkBus):
         n, length = len(ids), 6 + size
         if len(buf) != n * length:
             return None
-        a = np.frombuffer(buf, np.uint8).reshape(n, length)
-        if not ((a[:, 0] == 0xFF).all() and (a[:, 1] == 0xFF).all() and np.array_equal(a[:, 2], ids)
-                and (a[:, 3] == size + 2).all()):
+        key = (tuple(ids), size)
+        check = self._heads.get(key)
+        if check is None:  # FF FF | ID | LEN is the same every cycle for one group: a template and a mask
+            tmpl = np.zeros((n, length), np.uint8)
+            tmpl[:, :2], tmpl[:, 2], tmpl[:, 3] = 0xFF, ids, size + 2
+            mask = np.zeros((n, length), np.uint8)
+            mask[:, :4] = 0xFF
+            check = (tmpl.ravel(), mask.ravel())
+            self._heads = {key: check}
+        flat = np.frombuffer(buf, np.uint8)
+        if ((flat ^ check[0]) & check[1]).any():
             return None
-        chk = (~a[:, 2:-1].sum(axis=1, dtype=np.int64)) & 0xFF
-        if not np.array_equal(chk, a[:, -1]):
+        a = flat.reshape(n, length)
+        # checksum: ~(ID + LEN + ERR + data) & 0xFF, so body + checksum is 255 modulo 256 in every row
+        if ((a[:, 2:].sum(axis=1, dtype=np.int64) & 0xFF) != 0xFF).any():
             return None
-        self.row_status(ids, a[:, 4], "sync read")
+        if a[:, 4].any() or self.alarms:
+            self.row_status(ids, a[:, 4], "sync read")
         return a[:, 5:5 + size]
 
     def sync_read_tx(self, ids, addr, size) -> int:

@@ -124,6 +124,11 @@ def test_silent_feetech_servo_is_named_and_the_group_survives(pty_bus):
     sim.plug(12)
     sim.plug(13)
     assert len(bus.sync_read(IDS, "Present_Position")) == 20
+    sim.faults.corrupt = 1.0  # every reply has a flipped byte: the checksum catches it, no value gets through
+    with pytest.raises(NoReply):
+        bus.sync_read(IDS, "Present_Position")
+    sim.faults.corrupt = 0.0
+    assert bus.sync_read(IDS, "Present_Position").tolist() == [2048] * 20
 
 
 def test_feetech_eeprom_writes_survive_a_power_cycle(pty_bus):
