@@ -49,8 +49,7 @@ def bench(skin, clip, ctx, n, size=(640, 480), samples=4, floor=True):
     gpu = n / (time.perf_counter() - t0)
     # baseline: numpy LBS of every vertex, then the mesh uploaded and drawn with identity bones
     eye = np.broadcast_to(np.eye(4), (len(skin.skeleton), 4, 4))
-    from rig.skinning import vertex_normals
-    normals = vertex_normals(skin.vertices, skin.faces)
+    normals = skin.rest_normals()
     t0 = time.perf_counter()
     skin_s = 0.0
     for i in range(n):

@@ -23,6 +23,7 @@ class Skin:
     inverse_bind  (J, 4, 4) world -> joint-local transforms at bind; default the inverse of each rest centre
     parts         (V,) body part of each vertex: the joint it was first bound to (seed 7.5.3.2 step 1), or -1
     muscles       action lines bound to this skin (rig.muscle.MuscleLayer) or None
+    normals       (V, 3) unit rest normals, or None to derive them from the faces
     """
 
     vertices: np.ndarray
@@ -35,6 +36,7 @@ class Skin:
     muscles: object = None
     name: str = "skin"
     meta: dict = field(default_factory=dict)
+    normals: np.ndarray | None = None
 
     def __post_init__(self):
         self.vertices = np.asarray(self.vertices, np.float64).reshape(-1, 3)
@@ -55,6 +57,8 @@ class Skin:
             self.inverse_bind = np.asarray(self.inverse_bind, float).reshape(j, 4, 4)
         if self.parts is not None:
             self.parts = np.asarray(self.parts, np.int64).reshape(v)
+        if self.normals is not None:
+            self.normals = np.asarray(self.normals, np.float64).reshape(v, 3)
 
     @classmethod
     def from_influences(cls, vertices, faces, influences: list[dict[int, float]], **kw) -> "Skin":
@@ -69,6 +73,13 @@ class Skin:
         s = weights.sum(axis=1, keepdims=True)
         weights = np.divide(weights, s, out=np.zeros_like(weights), where=s > 0)
         return cls(vertices, faces, joints, weights, **kw)
+
+    def rest_normals(self) -> np.ndarray:
+        """(V, 3) unit normals at rest: the mesh's own, else area-weighted from the faces."""
+        if self.normals is not None:
+            return self.normals
+        from .skinning import vertex_normals
+        return vertex_normals(self.vertices, self.faces)
 
     @property
     def unattached(self) -> np.ndarray:

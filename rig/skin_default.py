@@ -18,6 +18,7 @@ from skimage.measure import marching_cubes
 from .errors import RigError
 from .skeleton import Skeleton
 from .skin import Skin
+from .skinning import vertex_normals
 
 #: Blinn's blobbiness: larger is a harder union (less swelling where capsules overlap)
 BLOBBINESS = 5.0
@@ -191,7 +192,8 @@ def bone_capsules(skel: Skeleton) -> list[Capsule]:
 
 def polygonise(capsules: list[Capsule], spacing: float):
     """Marching cubes of the soft union at grid ``spacing`` (m). Returns vertices (V, 3), faces (T, 3) wound
-    counter-clockwise seen from outside, and each vertex's dominant capsule (V,)."""
+    counter-clockwise seen from outside, each vertex's owner joint (V,) (of its dominant capsule; -1 for the
+    trunk) and outward unit normals (V, 3) from the field's gradient."""
     lo = np.min([c.bounds()[0] for c in capsules], axis=0) - 2 * spacing
     hi = np.max([c.bounds()[1] for c in capsules], axis=0) + 2 * spacing
     n = np.ceil((hi - lo) / spacing).astype(int) + 1
@@ -206,16 +208,21 @@ def polygonise(capsules: list[Capsule], spacing: float):
         g = np.stack(np.meshgrid(axes[0][i0[0]:i1[0]], axes[1][i0[1]:i1[1]], axes[2][i0[2]:i1[2]],
                                  indexing="ij"), axis=-1)
         vol[i0[0]:i1[0], i0[1]:i1[1], i0[2]:i1[2]] += cap.field(g).astype(np.float32)
-    verts, faces, _, _ = marching_cubes(vol, level=1.0, spacing=(spacing,) * 3, allow_degenerate=False)
+    verts, faces, normals, _ = marching_cubes(vol, level=1.0, spacing=(spacing,) * 3, allow_degenerate=False)
     verts = verts.astype(float) + lo
     faces = faces.astype(np.int64)
     # orient outward: the enclosed volume must come out positive
     v0, v1, v2 = verts[faces[:, 0]], verts[faces[:, 1]], verts[faces[:, 2]]
     if np.sum(np.einsum("ij,ij->i", v0, np.cross(v1, v2))) < 0:
         faces = faces[:, ::-1].copy()
+    # the field's gradient gives smooth normals; face normals of a marching-cubes mesh shade in scales
+    normals = normals.astype(float)
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+    if np.sum(normals * vertex_normals(verts, faces)) < 0:
+        normals = -normals
     fields = np.stack([c.field(verts) for c in capsules], axis=1)
     owner = np.array([c.owner for c in capsules])[np.argmax(fields, axis=1)]
-    return verts, faces, owner
+    return verts, faces, owner, normals
 
 
 def _trunk_parts(skel: Skeleton, verts, parts):
@@ -246,14 +253,14 @@ def default_skin(skeleton: Skeleton, vertices: int = 17_000, bind: bool = True) 
     size = max(skeleton.height, max(c.radii.max() for c in caps) * 4)
     spacing = 0.0107 * size / 1.75 * np.sqrt(17_000 / max(vertices, 100))
     for _ in range(4):
-        verts, faces, parts = polygonise(caps, spacing)
+        verts, faces, parts, normals = polygonise(caps, spacing)
         ratio = len(verts) / vertices
         if 0.85 < ratio < 1.15:
             break
         spacing *= np.sqrt(ratio)
     parts = _trunk_parts(skeleton, verts, parts)
     skin = Skin(verts, faces, np.zeros((len(verts), 4), np.int64), np.zeros((len(verts), 4)), skeleton=skeleton,
-                parts=parts, name=f"default:{skeleton.name}")
+                parts=parts, name=f"default:{skeleton.name}", normals=normals)
     if bind:
         from .binding import bind as _bind
         skin.meta["binding"] = _bind(skin)

@@ -96,7 +96,7 @@ def skin_vertices(skin, matrices, method: str = "lbs", normals: bool = False, ve
         raise RigError(f"unknown skinning method {method!r} (lbs or dqs)")
     v = skin.vertices if vertices is None else vertices
     if normals:
-        return fn(v, skin.joints, skin.weights, matrices, vertex_normals(v, skin.faces))
+        return fn(v, skin.joints, skin.weights, matrices, skin.rest_normals())
     return fn(v, skin.joints, skin.weights, matrices)
 
 

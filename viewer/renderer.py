@@ -12,7 +12,7 @@ from pathlib import Path
 import moderngl
 import numpy as np
 
-from rig.skinning import matrices_to_dual_quats, vertex_normals
+from rig.skinning import matrices_to_dual_quats
 
 from .camera import OrbitCamera
 from .context import create_context
@@ -98,7 +98,7 @@ class Renderer:
         v = skin.vertices
         self.n_vertices = len(v)
         self.vbo_pos = ctx.buffer(v.astype("f4").tobytes())
-        self.vbo_nrm = ctx.buffer(vertex_normals(v, skin.faces).astype("f4").tobytes())
+        self.vbo_nrm = ctx.buffer(skin.rest_normals().astype("f4").tobytes())
         self.vbo_off = ctx.buffer(reserve=max(len(v), 1) * 12, dynamic=True)
         self.vbo_off.write(np.zeros((len(v), 3), "f4").tobytes())
         self.vbo_jnt = ctx.buffer(skin.joints.astype("i4").tobytes())
@@ -198,17 +198,16 @@ class Renderer:
         p["u_color"].value = tuple(self.color)
         ctx.enable(moderngl.BLEND)
         ctx.blend_func = moderngl.SRC_ALPHA, moderngl.ONE_MINUS_SRC_ALPHA
-        # an opaque shadow colour: overlapping shadow triangles cannot darken twice or flicker
+        # an opaque shadow colour: overlapping shadow triangles cannot darken twice or flicker, and the
+        # depth test rejects the overdraw of the flattened body cheaply
         p["u_shadow_color"].value = (0.58, 0.59, 0.62)
-        ctx.depth_func = "<="
         p["u_pass"].value = 1
-        if floor and state.draw_skin:
-            self.skin_vao.render(moderngl.TRIANGLES)
-        ctx.depth_func = "<"
-        p["u_pass"].value = 0
-        # the skins are closed and wound outward: culling the back halves the fragments to shade
+        # closed skins wound outward: culling keeps the light-facing half of the shadow and the front of the body
         if self.cull:
             ctx.enable(moderngl.CULL_FACE)
+        if floor and state.draw_skin:
+            self.skin_vao.render(moderngl.TRIANGLES)
+        p["u_pass"].value = 0
         if state.draw_skin:
             self.skin_vao.render(moderngl.TRIANGLES)
         ctx.disable(moderngl.CULL_FACE)

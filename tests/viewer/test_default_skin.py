@@ -42,3 +42,24 @@ def test_no_triangle_webs_body_parts_far_apart_in_the_skeleton(loa, skin):
     p = s.parts[s.faces]
     far = np.max([d[p[:, a], p[:, b]] for a, b in ((0, 1), (1, 2), (2, 0))], axis=0)
     assert np.all(far <= 3)   # LOA 2 shoulders meet the chest across the clavicle joints: 3 hops
+
+
+def test_normals_are_smooth_unit_vectors_pointing_out_of_the_body(skin, skeleton):
+    from rig.binding import bone_segments
+    n = skin.normals
+    assert np.allclose(np.linalg.norm(n, axis=1), 1.0)
+    v = skin.vertices
+    out = np.full(len(v), np.inf)
+    away = np.zeros((len(v), 3))
+    for _, a, b in bone_segments(skeleton):  # the direction from the nearest bone point to each vertex
+        ab = b - a
+        t = np.clip((v - a) @ ab / max(ab @ ab, 1e-12), 0, 1)
+        d = v - (a + t[:, None] * ab)
+        dist = np.linalg.norm(d, axis=1)
+        take = dist < out
+        out[take], away[take] = dist[take], d[take]
+    facing = np.einsum("ij,ij->i", n, away) > 0
+    assert facing.mean() > 0.97
+    # neighbours along an edge turn by little: gradient normals, not the facets' staircase
+    e = skin.faces[:, :2]
+    assert np.median(np.einsum("ij,ij->i", n[e[:, 0]], n[e[:, 1]])) > 0.99
