@@ -6,6 +6,7 @@ import os
 
 import numpy as np
 
+from .curves import ankle_speed_curve
 from .phases import support_intervals
 from .walk import WalkResult
 
@@ -31,10 +32,13 @@ def plot_walk(result: WalkResult, path: str | os.PathLike, title: str | None = N
 
     ax = axes[0]
     shade(ax)
-    for side, name in (("l", "left"), ("r", "right")):
+    for leg, side, name in ((0, "l", "left"), (1, "r", "right")):
         v = np.gradient(c[f"{side}_ankle_distance"], 1.0 / rate)
         ax.plot(t, v, color=colours[side], label=f"{name} ankle")
-    ax.set(title="Fig 7.7  ankle velocity along the path (grey: double support)", xlabel="time (s)",
+        ideal, _ = ankle_speed_curve(result.plan, leg, t, result.determinants.velocity_ramp)
+        ax.plot(t, ideal, color=colours[side], lw=0.8, ls="--")
+    ax.set(title="Fig 7.7  ankle velocity along the path (dashed: the straight-line velocity curve of the phases; "
+                 "grey: double support)", xlabel="time (s)",
            ylabel="velocity (m/s)")
     ax.legend(loc="upper right")
 
