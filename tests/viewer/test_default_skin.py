@@ -44,22 +44,12 @@ def test_no_triangle_webs_body_parts_far_apart_in_the_skeleton(loa, skin):
     assert np.all(far <= 3)   # LOA 2 shoulders meet the chest across the clavicle joints: 3 hops
 
 
-def test_normals_are_smooth_unit_vectors_pointing_out_of_the_body(skin, skeleton):
-    from rig.binding import bone_segments
+def test_normals_are_smooth_unit_vectors_pointing_out_of_the_body(skin):
+    from rig.skinning import vertex_normals
     n = skin.normals
     assert np.allclose(np.linalg.norm(n, axis=1), 1.0)
-    v = skin.vertices
-    out = np.full(len(v), np.inf)
-    away = np.zeros((len(v), 3))
-    for _, a, b in bone_segments(skeleton):  # the direction from the nearest bone point to each vertex
-        ab = b - a
-        t = np.clip((v - a) @ ab / max(ab @ ab, 1e-12), 0, 1)
-        d = v - (a + t[:, None] * ab)
-        dist = np.linalg.norm(d, axis=1)
-        take = dist < out
-        out[take], away[take] = dist[take], d[take]
-    facing = np.einsum("ij,ij->i", n, away) > 0
-    assert facing.mean() > 0.97
+    # the same side as the outward-wound faces (the closed-mesh test shows the winding encloses the body)
+    assert np.mean(np.einsum("ij,ij->i", n, vertex_normals(skin.vertices, skin.faces)) > 0) > 0.999
     # neighbours along an edge turn by little: gradient normals, not the facets' staircase
     e = skin.faces[:, :2]
     assert np.median(np.einsum("ij,ij->i", n[e[:, 0]], n[e[:, 1]])) > 0.99
