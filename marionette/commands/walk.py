@@ -96,7 +96,8 @@ def walk_cmd(
                        rate=rate, path=path)
         result = rw.result
         summary = walk_summary(result, min_zmp_margin=rw.min_zmp_margin)
-        summary.update(profile=gait.profile.name, worst_limit_margin_rad=round(rw.worst_position[1], 5),
+        summary.update(profile=gait.profile.name, min_com_margin_m=round(rw.balance["min_com_margin"], 5),
+                       worst_limit_margin_rad=round(rw.worst_position[1], 5),
                        worst_limit_actuator=rw.worst_position[0],
                        peak_velocity_ratio=round(rw.worst_velocity[1], 4), notes=rw.notes)
     else:

@@ -128,9 +128,12 @@ def polygon_margin(points: np.ndarray, valid: np.ndarray, p: np.ndarray) -> np.n
 
 
 def zmp_margin(clip: Clip, foot_width: float, ground: float = 0.0, fractions=None) -> dict:
-    """ZMP trajectory and its margin inside the support polygon: {"com", "zmp", "margin" (F,), "min_margin"}."""
+    """ZMP trajectory and its margin inside the support polygon, and the CoM's ground point's margin:
+    {"com" (F, 3), "zmp" (F, 2), "margin" (F,), "min_margin", "com_margin" (F,), "min_com_margin"}, metres."""
     com = centre_of_mass(clip, fractions)
     z = zmp(com, clip.rate, ground)
     pts, on = support_points(clip, foot_width, ground)
     margin = polygon_margin(pts, on, z)
-    return {"com": com, "zmp": z, "margin": margin, "min_margin": float(margin.min())}
+    com_margin = polygon_margin(pts, on, com[:, [0, 2]])  # the static check: the CoM over the feet
+    return {"com": com, "zmp": z, "margin": margin, "min_margin": float(margin.min()), "com_margin": com_margin,
+            "min_com_margin": float(com_margin.min())}

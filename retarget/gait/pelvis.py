@@ -142,7 +142,7 @@ class PelvisCurves:
         y = kochanek_bartels(times[keep], vals[keep], t, end_tangent="zero")
         # lower the curve smoothly wherever it would overreach (a plain clamp would kink it: ZMP spikes)
         over = np.maximum(y - ymax, 0.0)
-        y = y - smooth_upper(over, max(1, int(round(0.05 * self.rate))))
+        y = y - smooth_upper(over, max(1, int(round(0.1 * self.rate))))
         return np.minimum(y, ymax)
 
     def _running_height(self, plan, t, det, ymax, fi):

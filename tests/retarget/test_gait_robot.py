@@ -43,6 +43,7 @@ def test_a_robot_gait_never_exceeds_its_profile_limits(gait, robot_walk):
 def test_the_zmp_margin_is_positive_at_the_default_speed(robot_walk):
     assert robot_walk.min_zmp_margin > 0.0
     assert np.all(robot_walk.balance["margin"] > 0.0)
+    assert robot_walk.balance["min_com_margin"] > 0.0  # and the centre of mass stays over the feet
 
 
 def test_the_robot_walk_keeps_its_feet_planted_and_clear(gait, robot_walk):
