@@ -46,7 +46,8 @@ class ScalarLimb:
         table = [bool(x) for x in lim.sign_table] if funcs else [True]
         i, j, k = lim.ijk
         needed = sorted({(r, c) for terms, _ in funcs for r, c, _w in terms} | set(lim.entry_index()))
-        return dict(funcs=funcs, table=table, needed=needed, ijk=(i, j, k), s=lim.s, lower=tuple(float(x) for x in lim.lower),
+        return dict(funcs=funcs, table=table, needed=needed, ijk=(i, j, k), s=lim.s,
+                    lower=tuple(float(x) for x in lim.lower),
                     span=tuple(float(x) for x in lim.span), free=tuple(bool(x) for x in lim.free),
                     unlimited=lim.unlimited)
 

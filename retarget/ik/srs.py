@@ -2,7 +2,8 @@
 
 A limb is a spherical root joint (shoulder, hip), a hinge about the middle joint's local x axis (elbow, knee) and
 a spherical end joint (wrist, ankle). In the limb's base frame (the orientation of the root's parent, origin at the
-root's centre) with local rotations R1, Rh = R_x(theta), R2 (rig's convention, world(j) = world(parent) T(offset_j) R_j):
+root's centre) with local rotations R1, Rh = R_x(theta), R2 (rig's convention,
+world(j) = world(parent) T(offset_j) R_j):
 
     middle joint  = R1 d1
     end joint     = R1 (d1 + Rh d2)
