@@ -117,10 +117,11 @@ def _functions(jt, m0, mc, ms, out):
 
 def _key(funcs, psi):
     c, s = math.cos(psi), math.sin(psi)
-    key = 0
-    for e, (f0, fc, fs) in enumerate(funcs):
+    key, bit = 0, 1
+    for f0, fc, fs in funcs:
         if f0 + fc * c + fs * s > 0.0:
-            key |= 1 << e
+            key |= bit
+        bit <<= 1
     return key
 
 
@@ -249,17 +250,19 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
 def _pick(funcs, table, swivel):
     """The swivel rule of :func:`.swivel.choose_swivel` for one target; None when nothing is feasible."""
     roots = []
-    for e, (f0, fc, fs) in enumerate(funcs):
-        r = math.hypot(fc, fs)
-        if r > 1e-14 and abs(f0) <= r:
-            d = math.atan2(fs, fc)
-            w = math.acos(-f0 / r)
-            for x in (d + w, d - w):
-                if x > math.pi:
-                    x -= TWO_PI
-                elif x < -math.pi:
-                    x += TWO_PI
-                roots.append((x, 1 << e))
+    bit = 1
+    hypot, atan2, acos, pi = math.hypot, math.atan2, math.acos, math.pi
+    for f0, fc, fs in funcs:
+        r = hypot(fc, fs)
+        if r > 1e-14 and -r <= f0 <= r:
+            d = atan2(fs, fc)
+            w = acos(-f0 / r)
+            # d in [-pi, pi], w in [0, pi]: d + w can only pass pi, d - w only -pi
+            x = d + w
+            roots.append((x - TWO_PI if x > pi else x, bit))
+            x = d - w
+            roots.append((x + TWO_PI if x < -pi else x, bit))
+        bit <<= 1
     if swivel is not None:
         req = (float(swivel) + math.pi) % TWO_PI - math.pi
         if table[_key(funcs, req)]:
