@@ -181,6 +181,19 @@ class Dynamixel2Bus(SdkBus):
                      f"(write Torque_Enable 0 to ID {id} first)")
         raise ServoError(f"ID {id} refused the {what} on {self.port}: {text}", id, code)
 
+    def scan(self, ids=range(0, 253)) -> list[dict]:
+        """One broadcast ping finds who is there (~0.8 s, where pinging 253 IDs one by one waits out ~230 timeouts);
+        each one found is then pinged alone, which is what tells two servos on one ID apart. A garbled broadcast
+        (or nothing at all) falls back to pinging every ID."""
+        ids = [int(i) for i in ids]
+        if len(ids) <= 16:
+            return super().scan(ids)
+        with self._txn():
+            found, result = self.ph.broadcastPing(self.h)
+        if result != dxl.COMM_SUCCESS or not found:
+            return super().scan(ids)
+        return super().scan([i for i in ids if i in found])
+
     def bulk_read(self, items: Sequence[tuple[int, str | Reg]]) -> list[int]:
         """One Bulk Read (0x92) for a different register per servo."""
         regs = [(int(i), *self.reg(r)) for i, r in items]
