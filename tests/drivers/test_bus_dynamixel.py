@@ -42,11 +42,11 @@ def settle(sim, clock, dt=0.01):
 
 def test_scan_finds_the_20_servos_with_model(rig):
     sim, bus, _ = rig
-    rows = bus.scan(range(0, 24))
+    rows = bus.scan()  # all 253 IDs: one broadcast ping, then the 20 that answered one by one
     assert [r["id"] for r in rows] == IDS
     assert {r["model"] for r in rows} == {"xl430-w250"} and {r["model_number"] for r in rows} == {1060}
     assert bus.ping(5) == 1060 and bus.ping(21) is None
-    assert bus.scan() == rows  # all 253 IDs: one broadcast ping, then the 20 that answered one by one
+    assert bus.scan(range(17, 24)) == rows[-4:]  # a few IDs: pinged one at a time
 
 
 def test_read_and_write_by_register_name(rig):
