@@ -30,7 +30,7 @@ def main() -> None:
     walker = Walker(sk)
     tm = timing(1.75, cadence=110)
     walker.walk(tm, 10.0, 100.0)  # warm caches
-    t_walk = best_of(lambda: walker.walk(tm, 10.0, 100.0), repeat=7)
+    t_walk = best_of(lambda: walker.walk(tm, 10.0, 100.0), repeat=15)  # best of many: the VM is shared
 
     res = walker.walk(tm, 10.0, 100.0)
     targets = {}
@@ -46,7 +46,7 @@ def main() -> None:
             limb.solve(a[~sw], rot[~sw, leg], base=base[~sw])
             limb.solve(a[sw], base=base[sw])
 
-    t_ik = best_of(ik_only, repeat=7)
+    t_ik = best_of(ik_only, repeat=15)
 
     def per_frame():
         for k in range(100):
