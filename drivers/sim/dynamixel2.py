@@ -49,12 +49,13 @@ class Dynamixel2Engine:
             return []
         if inst == dx.PING:
             fw = targets[0].a["Firmware_Version"]
-            slots = [[(s, self.status(s, 0, struct.pack("<HB", s.model.model_number, s.mem[fw])))] for s in targets]
-            if bcast:
-                slots.sort(key=lambda sl: sl[0][0].id)   # broadcast ping answers come in ID order
-            elif len(slots) > 1:
-                slots = [sum(slots, [])]
-            return slots
+            # Each servo answers a broadcast ping in a time slot set by its ID, so the answers come in ID order
+            # and two servos sharing an ID still talk over each other.
+            by_id: dict[int, list] = {}
+            for s in targets:
+                by_id.setdefault(s.id, []).append(
+                    (s, self.status(s, 0, struct.pack("<HB", s.model.model_number, s.mem[fw]))))
+            return [by_id[i] for i in sorted(by_id)]
         replies = []
         for s in targets:
             sid = s.id

@@ -188,3 +188,11 @@ def test_a_packet_with_a_corrupted_length_is_dropped_after_the_packet_timeout():
     wire.t = 0.02
     bus.write(dx.ping(1))
     assert dx.decode_status(bus.read()).id == 1
+
+
+def test_duplicate_ids_garble_a_broadcast_ping_too():
+    bus = SimBus("dynamixel2", "xl430-w250", "1-3")
+    bus.add_servo(2)
+    bus.write(dx.ping(dx.BROADCAST_ID))
+    frames, _, skipped = dx.split(bus.read())
+    assert sorted(dx.decode_status(f).id for f in frames) == [1, 3] and skipped > 0
