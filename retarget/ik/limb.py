@@ -337,9 +337,13 @@ class Limb:
     def _finish(self, pb, psi, feasible):
         n, ch, rh, theta, goal = pb.n, self.chain, pb.rh, pb.theta, pb.goal
         r1 = at(*pb.abc, psi)
-        r2 = np.swapaxes(r1 @ rh, -1, -2) @ goal if goal is not None else np.broadcast_to(self.end_zero, (n, 3, 3))
         ang1, v1 = self.root_limits.best_angles(r1)
-        ang2, v2 = self.end_limits.best_angles(r2)
+        if goal is not None:
+            r2 = np.swapaxes(r1 @ rh, -1, -2) @ goal
+            ang2, v2 = self.end_limits.best_angles(r2)
+        else:  # position only: the end keeps its zero (or nearest-to-zero) rotation, the same for every target
+            r2 = np.broadcast_to(self.end_zero, (n, 3, 3))
+            ang2, v2 = (np.broadcast_to(x, (n,) + x.shape[1:]) for x in self.end_limits.best_angles(r2[:1]))
         # rotations that were outside a limit are rebuilt from their clipped angles (the rest are exact already)
         fix1, fix2 = v1 > 0, v2 > 0
         if fix1.any():
@@ -350,7 +354,11 @@ class Limb:
             r2[fix2] = self.end_limits.matrix(ang2[fix2])
         limits_ok = feasible & (v1 + v2 <= 1e-9)
         q = np.empty((n, 3, 4))
-        q[:, 0::2] = matrix_to_quat(np.stack([r1, r2], axis=1))
+        if goal is not None:
+            q[:, 0::2] = matrix_to_quat(np.stack([r1, r2], axis=1))
+        else:
+            q[:, 0] = matrix_to_quat(r1)
+            q[:, 2] = matrix_to_quat(r2[:1])[0] if not fix2.any() else matrix_to_quat(r2)
         q[:, 1, 0], q[:, 1, 1], q[:, 1, 2:] = np.cos(0.5 * theta), np.sin(0.5 * theta), 0.0
         angles = np.stack([ang1, np.stack([theta, np.zeros(n), np.zeros(n)], -1), ang2], axis=1)
         end = np.einsum("nij,nj->ni", r1, ch.end_rest(theta))
