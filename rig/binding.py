@@ -141,3 +141,16 @@ def bind(skin, reach: float | None = None, thresholds: dict | None = None) -> Bi
     top[tw <= 0] = 0
     skin.joints, skin.weights, skin.parts = top.astype(np.int64), tw, parts
     return BindReport(unattached, int(np.sum(np.count_nonzero(tw > 1e-6, axis=1) >= 2)), used)
+
+
+def fill_unattached(skin) -> np.ndarray:
+    """Bind the vertices of an imported skin that carry no weight to their nearest bone, leaving every other
+    weight as it came; returns the indices fixed (the holes, reported to the user)."""
+    holes = skin.unattached
+    if len(holes) and skin.skeleton is not None:
+        d = part_distances(skin.vertices[holes], skin.skeleton)
+        skin.joints[holes] = 0
+        skin.weights[holes] = 0.0
+        skin.joints[holes, 0] = np.argmin(d, axis=1)
+        skin.weights[holes, 0] = 1.0
+    return holes

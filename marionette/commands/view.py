@@ -8,7 +8,8 @@ import typer
 
 from viewer import ViewerError
 
-SKIN_HELP = "default (blobby man around the clip's skeleton), makehuman (needs the anny wheel) or a .glb/.gltf file"
+SKIN_HELP = ("default (blobby man around the clip's skeleton), makehuman (needs the anny wheel), "
+             "or a skinned .glb/.gltf/.x3d file")
 LAYERS_HELP = "comma-separated layers: skin, skeleton, trajectories, muscles"
 
 
@@ -61,10 +62,24 @@ def load_skin(spec: str, skeleton, muscles: bool = True):
         from rig.makehuman import load_makehuman
         skin = load_makehuman()
     else:
-        from rig.gltf import read_gltf
-        if Path(spec).suffix.lower() not in (".glb", ".gltf"):
+        ext = Path(spec).suffix.lower()
+        if ext in (".glb", ".gltf"):
+            from rig.gltf import read_gltf
+            skin = read_gltf(spec)
+        elif ext == ".x3d":
+            from rig.skin import Skin
+            from rig.x3d import read_x3d_with_skin
+            skel, bare = read_x3d_with_skin(spec)
+            if bare is None:
+                raise ViewerError(f"{spec}: this X3D humanoid has no skin")
+            skin = Skin(bare.vertices, bare.faces, bare.joints, bare.weights, skeleton=skel, name=f"x3d:{spec}")
+        else:
             raise ViewerError(f"--skin {spec!r}: {SKIN_HELP}")
-        skin = read_gltf(spec)
+        from rig.binding import fill_unattached
+        holes = fill_unattached(skin)
+        if len(holes):
+            typer.echo(f"note: {len(holes)} vertices of {spec} carry no weight; bound to their nearest bone",
+                       err=True)
     if muscles:
         attach_muscles(skin)
     return skin

@@ -57,3 +57,16 @@ def test_a_vertex_far_from_every_bone_is_reported_and_bound_by_the_fallback():
 def test_binding_needs_a_skeleton():
     with pytest.raises(RigError, match="skeleton"):
         bind(Skin(np.zeros((1, 3)), np.zeros((0, 3)), np.zeros((1, 4)), np.zeros((1, 4))))
+
+
+def test_imported_weights_stay_and_only_weightless_vertices_get_the_fallback(skin, skeleton):
+    from rig.binding import fill_unattached
+    v = skin.vertices
+    thigh = np.flatnonzero((np.abs(v[:, 1] - 0.70) < 0.01) & (v[:, 0] > 0.04) & (v[:, 0] < 0.16))[:2]
+    s = Skin(skin.vertices, skin.faces, skin.joints.copy(), skin.weights.copy(), skeleton=skeleton)
+    s.weights[thigh] = 0.0
+    fixed = fill_unattached(s)
+    assert fixed.tolist() == thigh.tolist() and len(s.unattached) == 0
+    keep = np.setdiff1d(np.arange(len(v)), fixed)
+    assert np.array_equal(s.weights[keep], skin.weights[keep]) and np.array_equal(s.joints[keep], skin.joints[keep])
+    assert np.all(s.joints[thigh, 0] == skeleton.index("l_hip")) and np.all(s.weights[thigh, 0] == 1.0)

@@ -73,3 +73,20 @@ def test_preview_without_a_display_says_so_and_writes_a_file(tmp_path, walk_bvh,
     assert main(["preview", str(walk_bvh), "--out", str(out), "--size", "64x48"]) == 0
     assert iio.imread(out).shape[0] == 6
     assert main(["preview"]) == 2
+
+
+def test_render_with_an_x3d_skin_and_a_gltf_with_a_weightless_vertex(tmp_path, walk_bvh, skin, skeleton, capsys):
+    from rig.gltf import write_gltf
+    from rig.skin import Skin
+    from rig.x3d import write_x3d
+    x3d = tmp_path / "body.x3d"
+    write_x3d(skeleton, x3d, skin)
+    assert main(["render", str(walk_bvh), "--out", str(tmp_path / "a.png"), "--size", "96x72", "--frames", "1",
+                 "--skin", str(x3d)]) == 0
+    holed = Skin(skin.vertices, skin.faces, skin.joints.copy(), skin.weights.copy(), skeleton=skeleton)
+    holed.weights[5] = 0.0
+    glb = tmp_path / "holed.glb"
+    write_gltf(holed, glb)
+    assert main(["render", str(walk_bvh), "--out", str(tmp_path / "b.png"), "--size", "96x72", "--frames", "1",
+                 "--skin", str(glb)]) == 0
+    assert "1 vertices of" in capsys.readouterr().err
