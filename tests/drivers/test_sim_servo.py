@@ -387,3 +387,19 @@ def test_feetech_goal_speed_and_acceleration(clock):
     pos, speed = int.from_bytes(st.params[:2], "little"), int.from_bytes(st.params[2:], "little")
     assert speed == 500
     assert pos == pytest.approx(2048 + 0.5 * 1000 * 0.5 ** 2 + 500 * 0.75, abs=3)
+
+
+@pytest.mark.parametrize("protocol, model, codec, torque_addr", [("feetech-sts", "sts3215", ft, 40),
+                                                                 ("dynamixel1", "ax-12a", d1, 24)])
+def test_overload_trips_feetech_and_ax_too(clock, protocol, model, codec, torque_addr):
+    bus = SimBus(protocol, model, "1", clock=clock)
+    bus.write(codec.write(1, torque_addr, b"\x01"))
+    bus.read()
+    s = bus.servo(1)
+    s.external_torque = -1.5 * s.model.stall_torque
+    for _ in range(30):
+        clock.advance(0.05)
+        bus.step()
+    bus.write(codec.read(1, torque_addr, 1))
+    (st,) = [codec.decode_status(f) for f in codec.split(bus.read())[0]]
+    assert st.error & 0x20 and st.params == b"\x00"          # overload bit in the status byte; torque dropped
