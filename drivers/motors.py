@@ -7,6 +7,8 @@ Ctrl-C included.
 """
 from __future__ import annotations
 
+import signal
+import threading
 import time
 from dataclasses import dataclass, field
 from typing import Sequence
@@ -210,6 +212,12 @@ class MotorGroup:
                 return sent
 
     def __enter__(self):
+        # `kill` (SIGTERM) would end the process without unwinding this block and leave torque on: turn it into
+        # the same path as Ctrl-C while the group is open (main thread only; a handler someone set is kept).
+        self._old_term = None
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):
+            self._old_term = signal.signal(signal.SIGTERM, _terminate)
         return self
 
     def __exit__(self, *exc):
@@ -217,4 +225,10 @@ class MotorGroup:
             self.safe()
         finally:
             self.bus.close()
+            if self._old_term is not None:
+                signal.signal(signal.SIGTERM, self._old_term)
         return False
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt("terminated (SIGTERM)")

@@ -168,3 +168,39 @@ def test_an_overloaded_servo_is_named_and_no_more_goals_are_sent(sim_url):
             g.write(g.last_goal)
         g.bus.ping(1)
         assert sim.servo(1).get("Goal_Position") == goal_before
+
+
+CLIENT = r"""
+import sys, time
+from drivers.bus import open_bus
+from drivers.motors import Joint, MotorGroup
+with MotorGroup(open_bus(sys.argv[1], "dynamixel2"), [Joint("hip", 1, -0.5, 0.5, 2.0)]) as g:
+    g.enable()
+    print("enabled", flush=True)
+    time.sleep(30)
+"""
+
+
+def test_a_killed_process_still_leaves_torque_off():
+    import os
+    import signal
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from drivers.sim import PtyEndpoint
+    sim = SimBus("dynamixel2", "xl430-w250", "1")
+    ep = PtyEndpoint(sim).start()
+    root = Path(__file__).resolve().parents[2]
+    p = subprocess.Popen([sys.executable, "-c", CLIENT, ep.path], stdout=subprocess.PIPE, text=True, cwd=root,
+                         env=dict(os.environ, PYTHONPATH=str(root)))
+    try:
+        assert p.stdout.readline().strip() == "enabled"
+        assert sim.servo(1).torque
+        p.send_signal(signal.SIGTERM)
+        p.wait(timeout=20)
+        assert not sim.servo(1).torque
+    finally:
+        if p.poll() is None:
+            p.kill()
+        ep.stop()
