@@ -164,7 +164,8 @@ def centre_seam(cal: JointCalibration, offset_sign: int = 1) -> JointCalibration
     n = cal.wraps_at
     centre = (cal.range_min + cal.span / 2.0) % n
     shift = int(round(n / 2 - centre))
-    shift = (shift + n // 2) % n - n // 2  # the shorter way round keeps the offset inside the register's range
+    # the shorter way round, and never a full half turn: STS offsets stop at +-2047 (sign-magnitude, 11 bits)
+    shift = min(max((shift + n // 2) % n - n // 2, 1 - n // 2), n // 2 - 1)
     return replace(cal, zero=(cal.zero + shift) % n, range_min=(cal.range_min + shift) % n,
                    range_max=(cal.range_max + shift) % n, homing_offset=cal.homing_offset + offset_sign * shift)
 

@@ -96,6 +96,11 @@ def test_centre_seam_moves_the_seam_out_of_the_travel(sign):
     assert np.allclose(CalibrationTable([c]).to_radians(actual), CalibrationTable([m]).to_radians(new_reading))
 
 
+def test_centre_seam_offset_fits_the_sts_register_even_half_a_turn_away():
+    m = centre_seam(JointCalibration(zero=0, range_min=4000, range_max=96), offset_sign=-1)
+    assert abs(m.homing_offset) <= 2047 and not m.crosses_seam
+
+
 def test_profile_tables_round_trip_and_keep_comments(tmp_path):
     p = tmp_path / "arm.toml"
     shutil.copy(PROFILES / "sim_puppet_arm.toml", p)
