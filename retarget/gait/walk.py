@@ -3,7 +3,8 @@
 High level (7.4.2): a :class:`~retarget.gait.params.GaitTiming` (from speed, step length or cadence), the gait
 :class:`~retarget.gait.determinants.Determinants`, and a :class:`~retarget.gait.path.Path`.
 Low level (7.4.1): footsteps and phases, ankle position splines traversed by their distance curves, pelvis curves
-from keyframes, then the hip, knee and ankle angles from :class:`retarget.ik.Limb` (position + orientation);
+from keyframes, then the hip, knee and ankle angles from :class:`retarget.ik.Limb` (position + orientation in
+stance, position with a knee reference in swing);
 spine, head and arms are keyframed with Kochanek-Bartels splines.
 """
 from __future__ import annotations
@@ -141,9 +142,8 @@ class Walker(PelvisCurves):
         # a swinging foot pitched toe-up just before the strike (or toe-down after lift-off) must not dip into the
         # floor between frames: raise the ankle, smoothly, by any shortfall of its lowest point
         sw = ph.state == SWING
-        heel = ankle + np.einsum("fij,j->fi", rot, foot.heel - foot.ankle)
-        ball = ankle + np.einsum("fij,j->fi", rot, foot.ball - foot.ankle)
-        low = np.minimum(heel[:, 1], ball[:, 1]) - self.ground
+        up = rot[:, 1, :]  # heights of foot points: the rotation's middle row
+        low = ankle[:, 1] + np.minimum(up @ (foot.heel - foot.ankle), up @ (foot.ball - foot.ankle)) - self.ground
         short = np.where(sw, np.maximum(-low, 0.0), 0.0)
         if short.any():
             lift = smooth_upper(short, max(1, int(round(0.02 * self.rate))))
@@ -223,7 +223,7 @@ class Walker(PelvisCurves):
         clearance = 0.02 * self.leg_length
         neutral = np.array([1.0, 0.0, 0.0, 0.0])
         feasible = np.zeros(len(sw))
-        for share in np.linspace(0.0, 1.0, 6)[1:]:  # the most neutral blend that keeps the foot clear of the ground
+        for share in (1 / 3, 2 / 3, 1.0):  # the most neutral blend that keeps the foot clear of the ground
             r = quat_to_matrix(quat_slerp(qs[:, 2], neutral, bump * share))
             row = np.einsum("fj,fjk->fk", shank_y, r)  # world height row of the foot
             ball = ay + row @ ball_rel
