@@ -10,6 +10,8 @@ from .overlay import muscle_layers, skeleton_layers, trajectory_layers, tracked_
 from .renderer import FrameState
 
 LAYERS = ("skin", "skeleton", "trajectories", "muscles")
+#: camera azimuths (rad about +Y from +Z, the humanoid's front) by name
+VIEWS = {"three-quarter": np.radians(30), "front": 0.0, "side": np.radians(90), "back": np.pi}
 
 
 class Scene:
@@ -27,6 +29,13 @@ class Scene:
         lo, hi = skin.vertices.min(axis=0), skin.vertices.max(axis=0)
         self.height = float(hi[1] - lo[1]) or 1.0
         self.paths = {k: np.zeros((0, 3)) for k in self.tracked}
+        self.azimuth = VIEWS["three-quarter"]
+
+    def set_view(self, name: str) -> None:
+        """Look from one of :data:`VIEWS` (the humanoid faces +Z: "side" looks at its left side)."""
+        if name not in VIEWS:
+            raise ViewerError(f"unknown view {name!r}; choose from {', '.join(VIEWS)}")
+        self.azimuth = VIEWS[name]
 
     # --- poses ----------------------------------------------------------------------------------------------
     def matrices(self, rotations, root_position, offsets=None) -> np.ndarray:
@@ -56,7 +65,7 @@ class Scene:
     # --- camera ---------------------------------------------------------------------------------------------
     def camera(self, pelvis, aspect: float) -> OrbitCamera:
         """A camera on the body at ``pelvis`` (3,) world position, seeing all of it with room around."""
-        cam = OrbitCamera(np.array([pelvis[0], 0.48 * self.height, pelvis[2]]))
+        cam = OrbitCamera(np.array([pelvis[0], 0.48 * self.height, pelvis[2]]), azimuth=self.azimuth)
         half = min(cam.fov, 2 * np.arctan(np.tan(cam.fov / 2) * aspect)) / 2
         cam.distance = 0.78 * self.height / np.tan(half)
         return cam

@@ -104,6 +104,7 @@ def render_command(
     method: str = typer.Option("lbs", help="skinning: lbs (linear blend) or dqs (dual quaternion)"),
     layers: str = typer.Option("skin,skeleton,trajectories,muscles", help=LAYERS_HELP),
     fps: float = typer.Option(None, help="frame rate of GIF/MP4 output; default the clip's"),
+    view: str = typer.Option("three-quarter", help="camera: three-quarter, front, side or back"),
 ):
     """Render a clip's skinned body offscreen (EGL; no display needed) to PNG, GIF or MP4."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
@@ -113,15 +114,20 @@ def render_command(
     from viewer.renderer import Renderer
     from viewer.scene import ClipScene
 
+    from viewer.scene import VIEWS
+
     output_kind(out)
     wh = parse_size(size)
     chosen = parse_layers(layers)
+    if view not in VIEWS:
+        raise ViewerError(f"unknown view {view!r}; choose from {', '.join(VIEWS)}")
     if method not in ("lbs", "dqs"):
         raise ViewerError(f"--method must be lbs or dqs, got {method!r}")
     clip = load_clip(clip_path)
     sel = parse_frames(frames, clip.frames)
     body = load_skin(skin, clip.skeleton, muscles="muscles" in chosen)
     scene = ClipScene(body, clip, chosen, sel)
+    scene.set_view(view)
     r = Renderer(body, wh, method=method, cull=body.name.startswith("default:"))
     try:
         with FrameWriter(out, fps or clip.rate, len(sel), numbers=sel) as w, Progress(

@@ -36,9 +36,11 @@ def test_render_mp4_and_numbered_pngs(tmp_path, walk_bvh):
     assert main(["render", str(walk_bvh), "--out", str(png), "--size", "96x72", "--frames", "4:6",
                  "--method", "dqs", "--layers", "skin"]) == 0
     assert sorted(p.name for p in tmp_path.glob("frame_*.png")) == ["frame_0004.png", "frame_0005.png"]
-    one = tmp_path / "one.png"
+    one, side = tmp_path / "one.png", tmp_path / "side.png"
     assert main(["render", str(walk_bvh), "--out", str(one), "--size", "96x72", "--frames", "2"]) == 0
     assert imageio.imread(one).shape == (72, 96, 3)
+    assert main(["render", str(walk_bvh), "--out", str(side), "--size", "96x72", "--frames", "2", "--view", "side"]) == 0
+    assert np.abs(imageio.imread(side).astype(int) - imageio.imread(one).astype(int)).max() > 50
 
 
 @pytest.mark.parametrize("args, message", [
@@ -47,6 +49,7 @@ def test_render_mp4_and_numbered_pngs(tmp_path, walk_bvh):
     (["--layers", "skin,hair"], "unknown layer 'hair'"),
     (["--skin", "body.obj"], "--skin 'body.obj'"),
     (["--method", "fast"], "lbs or dqs"),
+    (["--view", "top"], "unknown view 'top'"),
 ])
 def test_bad_render_options_give_one_line_and_status_2(tmp_path, walk_bvh, capsys, args, message):
     out = tmp_path / "x.gif"
