@@ -93,6 +93,10 @@ class MotorGroup:
                 missing.append(f"{j.name} (ID {j.id})")
             else:
                 rows.append({"id": j.id, "model": self.bus.describe(n), "model_number": n, "name": j.name})
+        if missing and not rows:  # not one servo: the whole bus is off, or at another speed or protocol
+            raise BusError(f"no servo answers on {self.bus.port} ({self.bus.protocol}, {self.bus.baud} baud): check "
+                           f"the power, the baud rate and the protocol (marionette scan --port {self.bus.port} "
+                           f"--protocol {self.bus.protocol} --all-bauds)")
         if missing:
             raise BusError(f"no answer from {', '.join(missing)} on {self.bus.port}: check power and cables, "
                            f"and that each servo has the ID the profile gives it (marionette scan)")

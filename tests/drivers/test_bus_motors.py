@@ -130,6 +130,9 @@ def test_check_names_missing_actuators(sim_url):
     with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
         with pytest.raises(BusError, match=r"no answer from ankle \(ID 3\)"):
             g.check()
+    with MotorGroup(open_bus(url, "dynamixel2", 57600), joints3()) as g:  # the servos listen at 1 Mbaud
+        with pytest.raises(BusError, match=r"no servo answers .*57600 baud.*--all-bauds"):
+            g.check()
 
 
 def test_calibrated_travel_across_the_seam_reads_and_drives_wrap_free(sim_url):
