@@ -52,13 +52,6 @@ class ScalarLimb:
                     unlimited=lim.unlimited)
 
 
-def _inside(x, lo, span):
-    r = x - lo
-    if r < 0.0:
-        r += TWO_PI
-    return r <= span
-
-
 def _angles(m, jt):
     """Euler angles within limits (either family) of a 3x3 tuple matrix, or None when neither family is."""
     i, j, k = jt["ijk"]
@@ -71,11 +64,22 @@ def _angles(m, jt):
     if jt["unlimited"]:
         return (a, b, c)
     lo, span, free = jt["lower"], jt["span"], jt["free"]
-    for fam in ((a, b, c), (a + math.pi if a < 0 else a - math.pi, (math.pi - b) if b >= 0 else (-math.pi - b),
-                            c + math.pi if c < 0 else c - math.pi)):
-        if all(free[t] or _inside(fam[t], lo[t], span[t]) for t in range(3)):
+    pi = math.pi
+    twin = (a + pi if a < 0 else a - pi, (pi - b) if b >= 0 else (-pi - b), c + pi if c < 0 else c - pi)
+    for fam in ((a, b, c), twin):
+        out = []
+        for t in (0, 1, 2):
+            x = fam[t]
+            if free[t]:
+                out.append(x)
+                continue
+            r = (x - lo[t]) % TWO_PI
+            if r > span[t]:
+                break
             # report angles the way the batch path does: within [lower, lower + 2pi)
-            return tuple(fam[t] if free[t] else lo[t] + ((fam[t] - lo[t]) % TWO_PI) for t in range(3))
+            out.append(lo[t] + r)
+        else:
+            return tuple(out)
     return None
 
 
@@ -178,17 +182,26 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
             u = (uu[0] / un, uu[1] / un, uu[2] / un)
             break
     wv = (n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0])
-    r0 = [[n[i] * a0[j] + u[i] * b0[j] + wv[i] * c0[j] for j in range(3)] for i in range(3)]
-    nr = [n[0] * r0[0][j] + n[1] * r0[1][j] + n[2] * r0[2][j] for j in range(3)]
-    A = [[n[i] * nr[j] for j in range(3)] for i in range(3)]
-    B = [[r0[i][j] - A[i][j] for j in range(3)] for i in range(3)]
+    # R0 = [n u w] [a0 b0 c0]^T, written out: numpy-free and loop-free is what makes this path fast
+    n0, n1, n2 = n
+    u0, u1, u2 = u
+    w0, w1, w2 = wv
+    a00, a01, a02 = a0
+    b00, b01, b02 = b0
+    c00, c01, c02 = c0
+    r0 = ((n0 * a00 + u0 * b00 + w0 * c00, n0 * a01 + u0 * b01 + w0 * c01, n0 * a02 + u0 * b02 + w0 * c02),
+          (n1 * a00 + u1 * b00 + w1 * c00, n1 * a01 + u1 * b01 + w1 * c01, n1 * a02 + u1 * b02 + w1 * c02),
+          (n2 * a00 + u2 * b00 + w2 * c00, n2 * a01 + u2 * b01 + w2 * c01, n2 * a02 + u2 * b02 + w2 * c02))
+    x0, x1, x2 = r0
+    # n^T R0 = a0 (R0 maps a0 onto n), and side * [n]x R0: the sin(psi) part of R1(psi)
+    nr = a0
     s = sl.side
-    C = [[0.0] * 3 for _ in range(3)]
-    for j in range(3):
-        x, y, z = r0[0][j], r0[1][j], r0[2][j]
-        C[0][j] = s * (n[1] * z - n[2] * y)
-        C[1][j] = s * (n[2] * x - n[0] * z)
-        C[2][j] = s * (n[0] * y - n[1] * x)
+    C = ((s * (n1 * x2[0] - n2 * x1[0]), s * (n1 * x2[1] - n2 * x1[1]), s * (n1 * x2[2] - n2 * x1[2])),
+         (s * (n2 * x0[0] - n0 * x2[0]), s * (n2 * x0[1] - n0 * x2[1]), s * (n2 * x0[2] - n0 * x2[2])),
+         (s * (n0 * x1[0] - n1 * x0[0]), s * (n0 * x1[1] - n1 * x0[1]), s * (n0 * x1[2] - n1 * x0[2])))
+    if goal is not None:
+        A = [[n[i] * nr[j] for j in range(3)] for i in range(3)]
+        B = [[r0[i][j] - A[i][j] for j in range(3)] for i in range(3)]
 
     def end_family(X, needed=None):
         # (X Rh)^T G, entry (r, c) = column r of X Rh dotted with column c of G; only ``needed`` entries if given
@@ -205,7 +218,15 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
 
     root, end = sl.joints
     funcs = []
-    _functions(root, A, B, C, funcs)
+    # the root's limit functions, from the entries they read: A = n n^T R0, B = R0 - A
+    for terms, const in root["funcs"]:
+        f0 = fc = fs = 0.0
+        for r, c, w in terms:
+            a = n[r] * nr[c]
+            f0 += w * a
+            fc += w * (r0[r][c] - a)
+            fs += w * C[r][c]
+        funcs.append((f0 + const, fc, fs))
     table = root["table"]
     if goal is not None:
         nd = end["needed"]
@@ -216,7 +237,14 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
     if psi is None:
         return None
     cp, sp = math.cos(psi), math.sin(psi)
-    R1 = [[A[i][j] + cp * B[i][j] + sp * C[i][j] for j in range(3)] for i in range(3)]
+    k0, k1, k2 = (1.0 - cp) * n0, (1.0 - cp) * n1, (1.0 - cp) * n2
+    c0_, c1_, c2_ = C
+    R1 = ((k0 * a00 + cp * x0[0] + sp * c0_[0], k0 * a01 + cp * x0[1] + sp * c0_[1],
+           k0 * a02 + cp * x0[2] + sp * c0_[2]),
+          (k1 * a00 + cp * x1[0] + sp * c1_[0], k1 * a01 + cp * x1[1] + sp * c1_[1],
+           k1 * a02 + cp * x1[2] + sp * c1_[2]),
+          (k2 * a00 + cp * x2[0] + sp * c2_[0], k2 * a01 + cp * x2[1] + sp * c2_[1],
+           k2 * a02 + cp * x2[2] + sp * c2_[2]))
     if goal is not None:
         R2 = end_family(R1)
     else:
@@ -225,8 +253,7 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
     ang2 = _angles(R2, end)
     if ang1 is None or ang2 is None:
         return None
-    rh = ((1.0, 0.0, 0.0), (0.0, ct, -st), (0.0, st, ct))
-    q = (_quat(R1), _quat(rh), _quat(R2))
+    q = (_quat(R1), (math.cos(0.5 * theta), math.sin(0.5 * theta), 0.0, 0.0), _quat(R2))
     ex = R1[0][0] * p0[0] + R1[0][1] * p0[1] + R1[0][2] * p0[2] - gx
     ey = R1[1][0] * p0[0] + R1[1][1] * p0[1] + R1[1][2] * p0[2] - gy
     ez = R1[2][0] * p0[0] + R1[2][1] * p0[1] + R1[2][2] * p0[2] - gz
