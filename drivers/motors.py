@@ -93,6 +93,9 @@ class MotorGroup:
                 missing.append(f"{j.name} (ID {j.id})")
             else:
                 rows.append({"id": j.id, "model": self.bus.describe(n), "model_number": n, "name": j.name})
+                if j.model and rows[-1]["model"] != get_model(j.model).name:
+                    raise BusError(f"{j.name} (ID {j.id}) on {self.bus.port} is a {rows[-1]['model']}, but the "
+                                   f"profile says {j.model}: fix the profile or put the right servo there")
         if missing and not rows:  # not one servo: the whole bus is off, or at another speed or protocol
             raise BusError(f"no servo answers on {self.bus.port} ({self.bus.protocol}, {self.bus.baud} baud): check "
                            f"the power, the baud rate and the protocol (marionette scan --port {self.bus.port} "

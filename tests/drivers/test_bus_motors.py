@@ -130,6 +130,11 @@ def test_check_names_missing_actuators(sim_url):
     with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
         with pytest.raises(BusError, match=r"no answer from ankle \(ID 3\)"):
             g.check()
+    wrong = joints3()
+    wrong[0].model = "xm430-w350"
+    with MotorGroup(open_bus(url, "dynamixel2"), wrong) as g:
+        with pytest.raises(BusError, match=r"hip \(ID 1\) .* is a xl430-w250, but the profile says xm430-w350"):
+            g.check()
     with MotorGroup(open_bus(url, "dynamixel2", 57600), joints3()) as g:  # the servos listen at 1 Mbaud
         with pytest.raises(BusError, match=r"no servo answers .*57600 baud.*--all-bauds"):
             g.check()
