@@ -163,9 +163,14 @@ def _drive(target: Skeleton, driver: Skeleton, rotations, root_position, offsets
     # the world rotation of a skin joint: driver world @ correction (matched) or its parent's (unmatched)
     wr = np.empty((f, jt, 3, 3))
     wt = np.empty((f, jt, 3))
-    scale = _hip_height(target) / max(_hip_height(driver), 1e-9)
-    r0 = match[0]
-    wr[:, 0] = dwr[:, r0] @ corr[0]
+    both = np.flatnonzero(match >= 0)  # measure both bodies on the joints they share, like with like
+    scale = _hip_height(target, both) / max(_hip_height(driver, match[both]), 1e-9)
+    if match[0] >= 0:
+        r0 = match[0]
+        wr[:, 0] = dwr[:, r0] @ corr[0]
+    else:  # a root of the skin's own (above the driver's root, which drives a joint below it): carried along
+        r0 = 0
+        wr[:, 0] = np.eye(3)
     wt[:, 0] = target.centers[0] + scale * (dwt[:, r0] - driver.centers[r0])
     off = target.offsets
     for i in range(1, jt):
@@ -192,8 +197,10 @@ def _matched_descendant(skel: Skeleton, match, i):
     return int((same or found)[0])
 
 
-def _hip_height(skel: Skeleton) -> float:
+def _hip_height(skel: Skeleton, among) -> float:
+    """Height of the hips above the lowest of the joints ``among`` (the whole body height without hips)."""
+    low = skel.centers[np.asarray(among), 1].min()
     for name in ("l_hip", "r_hip"):
         if name in skel:
-            return float(skel.centers[skel.index(name)][1] - skel.centers[:, 1].min())
+            return float(skel.centers[skel.index(name)][1] - low)
     return float(skel.height) or 1.0

@@ -87,3 +87,21 @@ def test_a_finer_skeletons_skin_follows_a_coarser_clip_by_joint_names(skeleton):
     got = joints[:, [fine.skeleton.index(n) for n in shared]]
     want = fk[:, [skeleton.index(n) for n in shared]]
     assert np.abs(got - want).max() < 1e-9
+
+
+def test_a_skin_with_its_own_floor_root_follows_a_clip_that_turns_and_travels(skeleton):
+    """Game rigs hang the hips under a floor "Root" bone that no clip drives: it must not spin the body."""
+    from rig import Skeleton
+    from rig.rotation import quat_from_euler, quat_mul
+    from rig.skin_default import default_skin
+    names = ["floor_root"] + list(skeleton.names)
+    parents = [-1] + [p + 1 for p in skeleton.parents]
+    parents[1] = 0
+    rig = Skeleton(names, parents, np.vstack([[0.0, 0.0, 0.0], skeleton.centers]))
+    body = default_skin(rig, vertices=3000)
+    clip = posed_clip(skeleton, frames=3)
+    yaw = quat_from_euler(np.stack([np.zeros(3), np.radians([0, 40, 80]), np.zeros(3)], 1), "XYZ")
+    clip.rotations[:, 0] = quat_mul(yaw, clip.rotations[:, 0])
+    m = body.matrices(skeleton, clip.rotations, clip.root_position)
+    joints = (m @ np.linalg.inv(body.inverse_bind))[..., :3, 3]
+    assert np.abs(joints[:, 1:] - clip.positions()).max() < 1e-9
