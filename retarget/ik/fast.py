@@ -15,7 +15,6 @@ TWO_PI = 2.0 * math.pi
 _EPS = 1e-12
 #: arcs shorter than this (rad) are rounding between coincident roots, not a change of feasibility
 _ARC = 1e-12
-_ALL = [(r, c) for r in range(3) for c in range(3)]
 
 
 class ScalarLimb:
@@ -45,8 +44,7 @@ class ScalarLimb:
         funcs = [([(int(r), int(c), float(w)) for r, c, w in terms], float(const)) for terms, const in lim._functions()]
         table = [bool(x) for x in lim.sign_table] if funcs else [True]
         i, j, k = lim.ijk
-        needed = sorted({(r, c) for terms, _ in funcs for r, c, _w in terms} | set(lim.entry_index()))
-        return dict(funcs=funcs, table=table, needed=needed, ijk=(i, j, k), s=lim.s,
+        return dict(funcs=funcs, table=table, ijk=(i, j, k), s=lim.s,
                     lower=tuple(float(x) for x in lim.lower),
                     span=tuple(float(x) for x in lim.span), free=tuple(bool(x) for x in lim.free),
                     unlimited=lim.unlimited)
@@ -108,15 +106,14 @@ def _quat(m):
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
-def _functions(jt, m0, mc, ms, out):
-    """Append (F0, Fc, Fs) of the joint's limit functions to ``out``; m* give entries as m[r][c]."""
-    for terms, const in jt["funcs"]:
-        f0 = fc = fs = 0.0
-        for r, c, w in terms:
-            f0 += w * m0[r][c]
-            fc += w * mc[r][c]
-            fs += w * ms[r][c]
-        out.append((f0 + const, fc, fs))
+def _ptg(x, ct, st, g):
+    """(X R_x(theta))^T G for row-tuple matrices X, G: entry (r, c) = column r of X R_x dotted with column c of G."""
+    (x00, x01, x02), (x10, x11, x12), (x20, x21, x22) = x
+    (g00, g01, g02), (g10, g11, g12), (g20, g21, g22) = g
+    cols = ((x00, x10, x20), (ct * x01 + st * x02, ct * x11 + st * x12, ct * x21 + st * x22),
+            (ct * x02 - st * x01, ct * x12 - st * x11, ct * x22 - st * x21))
+    return [(p0 * g00 + p1 * g10 + p2 * g20, p0 * g01 + p1 * g11 + p2 * g21, p0 * g02 + p1 * g12 + p2 * g22)
+            for p0, p1, p2 in cols]
 
 
 def _key(funcs, psi):
@@ -200,21 +197,13 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
          (s * (n2 * x0[0] - n0 * x2[0]), s * (n2 * x0[1] - n0 * x2[1]), s * (n2 * x0[2] - n0 * x2[2])),
          (s * (n0 * x1[0] - n1 * x0[0]), s * (n0 * x1[1] - n1 * x0[1]), s * (n0 * x1[2] - n1 * x0[2])))
     if goal is not None:
-        A = [[n[i] * nr[j] for j in range(3)] for i in range(3)]
-        B = [[r0[i][j] - A[i][j] for j in range(3)] for i in range(3)]
-
-    def end_family(X, needed=None):
-        # (X Rh)^T G, entry (r, c) = column r of X Rh dotted with column c of G; only ``needed`` entries if given
-        cols = ((X[0][0], X[1][0], X[2][0]),
-                (ct * X[0][1] + st * X[0][2], ct * X[1][1] + st * X[1][2], ct * X[2][1] + st * X[2][2]),
-                (ct * X[0][2] - st * X[0][1], ct * X[1][2] - st * X[1][1], ct * X[2][2] - st * X[2][1]))
-        if needed is None:
-            needed = _ALL
-        m = [[0.0, 0.0, 0.0], [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]]
-        for r, c in needed:
-            p = cols[r]
-            m[r][c] = p[0] * goal[0][c] + p[1] * goal[1][c] + p[2] * goal[2][c]
-        return m
+        # the end's rotation R2(psi) = (R1(psi) Rh)^T G = (1 - cos) EA + cos ER + sin EC, with
+        # EA = (n a0^T Rh)^T G (rank one), ER = (R0 Rh)^T G, EC = (C Rh)^T G
+        ha = (a00, ct * a01 + st * a02, ct * a02 - st * a01)
+        gn = [n0 * goal[0][c] + n1 * goal[1][c] + n2 * goal[2][c] for c in range(3)]
+        EA = [(h * gn[0], h * gn[1], h * gn[2]) for h in ha]
+        ER = _ptg(r0, ct, st, goal)
+        EC = _ptg(C, ct, st, goal)
 
     root, end = sl.joints
     funcs = []
@@ -229,9 +218,14 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
         funcs.append((f0 + const, fc, fs))
     table = root["table"]
     if goal is not None:
-        nd = end["needed"]
-        E0, Ec, Es = end_family(A, nd), end_family(B, nd), end_family(C, nd)
-        _functions(end, E0, Ec, Es, funcs)
+        for terms, const in end["funcs"]:
+            f0 = fc = fs = 0.0
+            for r, c, w in terms:
+                a = EA[r][c]
+                f0 += w * a
+                fc += w * (ER[r][c] - a)
+                fs += w * EC[r][c]
+            funcs.append((f0 + const, fc, fs))
         table = sl.both_table
     psi = _pick(funcs, table, swivel)
     if psi is None:
@@ -246,7 +240,9 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
           (k2 * a00 + cp * x2[0] + sp * c2_[0], k2 * a01 + cp * x2[1] + sp * c2_[1],
            k2 * a02 + cp * x2[2] + sp * c2_[2]))
     if goal is not None:
-        R2 = end_family(R1)
+        k = 1.0 - cp
+        R2 = [(k * ea[0] + cp * er[0] + sp * ec[0], k * ea[1] + cp * er[1] + sp * ec[1],
+               k * ea[2] + cp * er[2] + sp * ec[2]) for ea, er, ec in zip(EA, ER, EC)]
     else:
         R2 = sl.end_zero
     ang1 = _angles(R1, root)
