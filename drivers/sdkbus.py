@@ -145,6 +145,9 @@ class SdkBus(Bus):
             if more:
                 buf += more
             elif h.isPacketTimeout():
+                # one last look: a stall between the read above and the deadline check must not lose a reply
+                # that had already arrived
+                buf += h.readPort(n - len(buf))
                 break
         return buf
 

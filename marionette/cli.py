@@ -34,7 +34,8 @@ for _name in COMMAND_MODULES:
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 2 for any error, 130 interrupted)."""
     try:
-        app(args=argv, standalone_mode=False)
+        # with standalone_mode off, a command's `raise typer.Exit(n)` comes back as the return value
+        rc = app(args=argv, standalone_mode=False)
     except typer.Exit as e:
         return e.exit_code
     except (typer.Abort, KeyboardInterrupt):
@@ -54,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         kind = "" if isinstance(e, OSError) else f"internal error: {type(e).__name__}: "
         print(f"marionette: {kind}{e} (MARIONETTE_DEBUG=1 shows the traceback)", file=sys.stderr)
         return 2
-    return 0
+    return rc if isinstance(rc, int) else 0
 
 
 def run() -> None:

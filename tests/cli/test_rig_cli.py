@@ -85,3 +85,18 @@ def test_real_process_exit_status_and_no_traceback(cli_process, tmp_path):
     assert "nope.x3d: no such file" in r.err
     ok = cli_process("rig", "show", "--json")
     assert ok.code == 0 and ok.out.startswith('{"joints": [')
+
+
+def test_a_commands_exit_status_reaches_the_shell():
+    import typer
+
+    from marionette.cli import app, main
+
+    @app.command("exit-three", hidden=True)
+    def _three():
+        raise typer.Exit(3)
+
+    try:
+        assert main(["exit-three"]) == 3
+    finally:
+        app.registered_commands[:] = [c for c in app.registered_commands if c.name != "exit-three"]
