@@ -4,6 +4,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import numpy as np
 import typer
 
 from viewer import ViewerError
@@ -11,6 +12,7 @@ from viewer import ViewerError
 SKIN_HELP = ("default (blobby man around the clip's skeleton), makehuman (needs the anny wheel), "
              "or a skinned .glb/.gltf/.x3d file")
 LAYERS_HELP = "comma-separated layers: skin, skeleton, trajectories, muscles"
+GIF_MAX_FPS = 50
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -125,12 +127,19 @@ def render_command(
         raise ViewerError(f"--method must be lbs or dqs, got {method!r}")
     clip = load_clip(clip_path)
     sel = parse_frames(frames, clip.frames)
+    rate = float(fps or clip.rate)
+    if output_kind(out) == "gif" and rate > GIF_MAX_FPS:
+        # viewers replay GIF frames shorter than 20 ms at 100 ms: keep every k-th frame instead
+        k = int(np.ceil(rate / GIF_MAX_FPS))
+        sel, rate = sel[::k], rate / k
+        typer.echo(f"note: a GIF plays at most {GIF_MAX_FPS} frames/s; keeping 1 frame in {k} ({rate:.3g} frames/s)",
+                   err=True)
     body = load_skin(skin, clip.skeleton, muscles="muscles" in chosen)
     scene = ClipScene(body, clip, chosen, sel)
     scene.set_view(view)
     r = Renderer(body, wh, method=method, cull=body.name.startswith("default:"))
     try:
-        with FrameWriter(out, fps or clip.rate, len(sel), numbers=sel) as w, Progress(
+        with FrameWriter(out, rate, len(sel), numbers=sel) as w, Progress(
                 TextColumn("rendering"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                 TimeRemainingColumn(), transient=True, disable=not sys.stderr.isatty()) as bar:
             task = bar.add_task("render", total=len(sel))

@@ -93,3 +93,14 @@ def test_render_with_an_x3d_skin_and_a_gltf_with_a_weightless_vertex(tmp_path, w
     assert main(["render", str(walk_bvh), "--out", str(tmp_path / "b.png"), "--size", "96x72", "--frames", "1",
                  "--skin", str(glb)]) == 0
     assert "1 vertices of" in capsys.readouterr().err
+
+
+def test_a_100_hz_clip_becomes_a_50_fps_gif(tmp_path, skeleton, capsys):
+    from PIL import Image
+    bvh = tmp_path / "fast.bvh"
+    write_bvh(posed_clip(skeleton, frames=10, rate=100.0), bvh)
+    out = tmp_path / "fast.gif"
+    assert main(["render", str(bvh), "--out", str(out), "--size", "64x48"]) == 0
+    assert "keeping 1 frame in 2" in capsys.readouterr().err
+    gif = Image.open(out)
+    assert gif.n_frames == 5 and gif.info["duration"] == 20
