@@ -103,11 +103,13 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
                                                                            _site(skel, "l_toe_tip")) if p is not None])
     idx = skel.index
     caps: list[Capsule] = []
+
     def add(p0, p1, r0, r1, owner):
         caps.append(Capsule([p0, p1], [r0 * s, r1 * s], owner))
 
     def chain(points, radii, owner):
         caps.append(Capsule(points, np.asarray(radii) * s, owner))
+
     for side in "lr":
         sgn = 1.0 if side == "l" else -1.0
         hip, knee, ankle = c[f"{side}_hip"], c[f"{side}_knee"], c[f"{side}_talocrural"]

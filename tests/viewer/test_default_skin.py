@@ -50,3 +50,14 @@ def test_normals_are_unit_vectors_pointing_out_of_the_body(skin):
     assert np.allclose(np.linalg.norm(n, axis=1), 1.0)
     # the same side as the outward-wound faces (the closed-mesh test shows the winding encloses the body)
     assert np.mean(np.einsum("ij,ij->i", n, vertex_normals(skin.vertices, skin.faces)) > 0) > 0.999
+
+
+def test_a_skeleton_without_hanim_limbs_gets_a_capsule_per_bone():
+    from rig import Skeleton
+    arm = Skeleton(["base", "shoulder", "elbow", "wrist"], [-1, 0, 1, 2],
+                   [[0, 0, 0], [0, 0.3, 0], [0, 0.6, 0.1], [0, 0.8, 0.3]])
+    s = default_skin(arm, vertices=4000)
+    assert 3400 <= len(s.vertices) <= 4600 and len(s.unattached) == 0
+    # the mesh hugs the bones: every vertex within a few centimetres of the arm, each bone's part around it
+    assert s.vertices[:, 1].min() > -0.1 and s.vertices[:, 1].max() < 0.9
+    assert set(np.unique(s.parts)) == {0, 1, 2}
