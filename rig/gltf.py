@@ -61,7 +61,11 @@ def _buffer_bytes(g, path: Path, i: int) -> bytes:
 
 def _accessor(g, path: Path, index: int, cache: dict) -> np.ndarray:
     """An accessor as a float or int array shaped (count, width); normalised integers become floats."""
+    if index >= len(g.accessors):
+        raise RigError(f"accessor {index} does not exist", path)
     a = g.accessors[index]
+    if getattr(a, "sparse", None) is not None:
+        raise RigError(f"accessor {index} is sparse; re-export without sparse accessors", path)
     if a.bufferView is None:
         return np.zeros((a.count, _WIDTH[a.type]))
     bv = g.bufferViews[a.bufferView]
