@@ -22,6 +22,8 @@ from rig.skeleton import Skeleton
 
 from ..errors import RetargetError
 from .fast import ScalarLimb, solve_one
+from .inputs import points, rotation_between, rotations
+from .inputs import targets as targets_of
 from .spherical import SphericalLimits
 from .srs import SRSChain, at, hinge_matrix
 from .swivel import choose_swivel
@@ -66,34 +68,6 @@ class SolveInfo:
     def squeeze(self) -> "SolveInfo":
         return SolveInfo(*(None if getattr(self, f) is None else getattr(self, f)[0]
                            for f in self.__dataclass_fields__))
-
-
-def _as_matrices(o, n: int, what: str) -> np.ndarray:
-    o = np.asarray(o, float)
-    if o.shape[-1] == 4:
-        o = quat_to_matrix(o)
-    if o.shape[-2:] != (3, 3):
-        raise RetargetError(f"{what} must be (N, 3, 3) matrices or (N, 4) quaternions, got shape {o.shape}")
-    return np.broadcast_to(o.reshape(-1, 3, 3), (n, 3, 3)) if o.reshape(-1, 3, 3).shape[0] == 1 else \
-        o.reshape(n, 3, 3)
-
-
-def _rotation_between(a, b):
-    """Smallest rotations (N, 3, 3) taking unit a (3,) onto unit b (N, 3)."""
-    a = np.broadcast_to(a, b.shape)
-    v = np.cross(a, b)
-    c = np.einsum("ni,ni->n", a, b)
-    k = np.zeros(b.shape + (3,))
-    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
-    k[:, 1, 0], k[:, 2, 0], k[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
-    opposite = c < -1.0 + 1e-12
-    f = 1.0 / np.where(opposite, 1.0, 1.0 + c)
-    r = np.eye(3) + k + (k @ k) * f[:, None, None]
-    if opposite.any():  # half turn about any axis normal to a
-        axis = np.cross(a[0], [1.0, 0, 0] if abs(a[0][0]) < 0.9 else [0, 1.0, 0])
-        axis /= np.linalg.norm(axis)
-        r[opposite] = 2.0 * np.outer(axis, axis) - np.eye(3)
-    return r
 
 
 class _Problem:
@@ -188,7 +162,12 @@ class Limb:
 
     def _to_base(self, base, n):
         """World transform of the parent (N, 4, 4) -> (R (N, 3, 3), root centre (N, 3)) of the base frame."""
-        b = np.asarray(base, float).reshape(-1, 4, 4)
+        b = np.asarray(base, float)
+        if b.shape[-2:] != (4, 4) or b.ndim > 3 or (b.ndim == 3 and b.shape[0] not in (1, n)):
+            raise RetargetError(f"base must be shaped ({n}, 4, 4) or (4, 4), got {b.shape}")
+        if not np.isfinite(b).all():
+            raise RetargetError("base transforms contain NaN or infinity")
+        b = b.reshape(-1, 4, 4)
         b = np.broadcast_to(b, (n, 4, 4)) if b.shape[0] == 1 else b
         rot = b[:, :3, :3]
         return rot, b[:, :3, 3] + rot @ self.root_offset
@@ -207,8 +186,10 @@ class Limb:
         base          (N, 4, 4) or (4, 4) world transform of the root's parent joint; inputs are then world
         Returns ``(q, info)``: q (N, 3, 4) local quaternions of root, middle, end; info a :class:`SolveInfo`.
         """
-        t = np.asarray(targets, float)
+        t = targets_of(targets)
         single = t.ndim == 1
+        if swivel is not None and not np.all(np.isfinite(swivel)):
+            raise RetargetError("swivel angles contain NaN or infinity")
         if single and aim is None and reference is None and base is None and self._fast_ok:
             out = self._solve_fast(t, orientations, swivel)
             if out is not None:
@@ -272,9 +253,11 @@ class Limb:
         if orientations is not None:
             o = np.asarray(orientations, float)
             if o.shape == (4,):
+                if not (np.isfinite(o).all() and o @ o > 1e-24):
+                    return None
                 o = quat_to_matrix(o)
-            if o.shape != (3, 3):
-                return None
+            if o.shape != (3, 3) or not np.isfinite(o).all():
+                return None  # the batch path explains what is wrong with it
             goal = o.tolist()
         if swivel is not None and np.ndim(swivel) != 0:
             return None
@@ -296,22 +279,21 @@ class Limb:
             g = np.einsum("nij,nj->ni", rt, g - origin)
         goal = None
         if orientations is not None:
-            goal = _as_matrices(orientations, n, "orientations")
+            goal = rotations(orientations, n)
             if rot is not None:
                 goal = np.swapaxes(rot, -1, -2) @ goal
         ch = self.chain
         nd, dc, dist = ch.clamp_reach(g)
         gc = nd * dc[:, None]
         if aim is not None:
-            p = np.asarray(aim, float).reshape(-1, 3)
-            p = np.broadcast_to(p, (n, 3)) if p.shape[0] == 1 else p
+            p = points(aim, n, "aim points")
             if rot is not None:
                 p = np.einsum("nij,nj->ni", np.swapaxes(rot, -1, -2), p - origin)
             h = ch.d2 / ch.l2 if axis is None else np.asarray(axis, float) / np.linalg.norm(axis)
             w = p - gc
             wn = np.linalg.norm(w, axis=1, keepdims=True)
             w = np.where(wn > 1e-12, w / np.where(wn > 1e-12, wn, 1.0), h)
-            goal = _rotation_between(h, w)
+            goal = rotation_between(h, w)
         theta, has_other = ch.hinge_angle(dc, other)
         a, b, c, u, v = ch.root_family(nd, theta)
         rh = hinge_matrix(theta)
@@ -322,8 +304,7 @@ class Limb:
             joints.append((self.end_limits, *fam2))
         pb.pref = None
         if reference is not None:
-            e = np.asarray(reference, float).reshape(-1, 3)
-            e = np.broadcast_to(e, (n, 3)) if e.shape[0] == 1 else e
+            e = points(reference, n, "reference positions")
             if rot is not None:
                 e = np.einsum("nij,nj->ni", np.swapaxes(rot, -1, -2), e - origin)
             pb.pref = self.swivel_of(e, gc, nd, u, v)

@@ -321,3 +321,18 @@ def test_any_limb_geometry_is_solved_exactly(dirs, l1, l2, hinge, seed):
         assert np.all(info.ok)
         assert np.abs(limb.forward(q) - x).max() < 1e-9 * max(1.0, l1 + l2)
         assert np.all(within_limits(limb, q))
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda L: L.solve(np.zeros((4, 2))), r"targets must be shaped \(N, 3\)"),
+    (lambda L: L.solve([[0.0, np.nan, 0.0]]), "targets contain NaN"),
+    (lambda L: L.solve([0.0, -0.5, 0.0], np.zeros((2, 2))), "orientations must be"),
+    (lambda L: L.solve(np.zeros((3, 3)), np.eye(3)[None].repeat(2, 0)), "2 given for 3 targets"),
+    (lambda L: L.solve([0.0, -0.5, 0.0], [0.0, 0.0, 0.0, 0.0]), "zero quaternion"),
+    (lambda L: L.solve(np.zeros((2, 3)), aim=np.zeros((3, 3))), "aim points must be shaped"),
+    (lambda L: L.solve(np.zeros((2, 3)), base=np.eye(3)), r"base must be shaped"),
+    (lambda L: L.solve(np.zeros((2, 3)), swivel=np.nan), "swivel angles contain NaN"),
+])
+def test_bad_inputs_are_one_clear_error(call, message):
+    with pytest.raises(RetargetError, match=message):
+        call(limb_of("l_leg"))
