@@ -13,6 +13,7 @@ exactly what rig.fk takes (world(j) = world(parent) @ T(offset_j) @ R_j), ready 
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -186,14 +187,16 @@ class Limb:
         base          (N, 4, 4) or (4, 4) world transform of the root's parent joint; inputs are then world
         Returns ``(q, info)``: q (N, 3, 4) local quaternions of root, middle, end; info a :class:`SolveInfo`.
         """
-        t = targets_of(targets)
-        single = t.ndim == 1
         if swivel is not None and not np.all(np.isfinite(swivel)):
             raise RetargetError("swivel angles contain NaN or infinity")
-        if single and aim is None and reference is None and base is None and self._fast_ok:
-            out = self._solve_fast(t, orientations, swivel)
-            if out is not None:
-                return out
+        if aim is None and reference is None and base is None and self._fast_ok and np.shape(targets) == (3,):
+            t = [float(x) for x in targets]
+            if all(map(math.isfinite, t)):
+                out = self._solve_fast(t, orientations, swivel)
+                if out is not None:
+                    return out
+        t = targets_of(targets)
+        single = t.ndim == 1
         g = t.reshape(-1, 3)
         n = g.shape[0]
         if n <= CHUNK:
@@ -261,7 +264,7 @@ class Limb:
             goal = o.tolist()
         if swivel is not None and np.ndim(swivel) != 0:
             return None
-        out = solve_one(self._scalar, t.tolist(), goal, swivel)
+        out = solve_one(self._scalar, t, goal, swivel)
         if out is None:
             return None
         q, (reached, miss, ok, psi, angles, err, ori) = out
