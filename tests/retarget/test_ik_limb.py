@@ -76,13 +76,15 @@ def test_fk_of_ik_is_the_target_for_reachable_targets(name):
     assert np.all(within_limits(limb, q))
 
 
-def test_forward_agrees_with_rig_fk_in_world_frames():
+@pytest.mark.parametrize("name", list(LIMBS))
+def test_forward_agrees_with_rig_fk_in_world_frames(name):
     rng = np.random.default_rng(3)
-    limb = limb_of("l_arm")
+    limb = limb_of(name)
     q, _ = random_poses(limb, 50, rng)
     full = quat_identity(50, len(SK))
     full[:, limb.joints] = q
-    full[:, SK.index("vl5")] = matrix_to_quat(euler_to_matrix(rng.uniform(-0.5, 0.5, (50, 3))))
+    parent = SK.parents[limb.joints[0]]
+    full[:, parent] = matrix_to_quat(euler_to_matrix(rng.uniform(-0.5, 0.5, (50, 3))))
     world = forward_kinematics(SK, full, root_position=rng.uniform(-1, 1, (50, 3)))
     base = world[:, SK.parents[limb.joints[0]]]
     assert np.abs(limb.forward(q, base) - world[:, limb.joints[2], :3, 3]).max() < 1e-12
@@ -336,3 +338,21 @@ def test_any_limb_geometry_is_solved_exactly(dirs, l1, l2, hinge, seed):
 def test_bad_inputs_are_one_clear_error(call, message):
     with pytest.raises(RetargetError, match=message):
         call(limb_of("l_leg"))
+
+
+def test_aiming_within_limits_is_exact_when_flagged_ok():
+    rng = np.random.default_rng(6)
+    limb = limb_of("r_arm")
+    q0, _ = random_poses(limb, 500, rng)
+    x = limb.forward(q0)
+    aim = x + rng.normal(size=(500, 3))
+    q, info = limb.solve(x, aim=aim)
+    assert np.all(within_limits(limb, q))
+    ok = info.ok
+    assert 0 < ok.mean()
+    tf = limb.forward_transforms(q[ok])
+    hand = limb.chain.d2 / limb.chain.l2          # default axis: the forearm's rest direction
+    pointing = np.einsum("nij,j->ni", tf[:, 2, :3, :3], hand)
+    want = aim[ok] - x[ok]
+    want /= np.linalg.norm(want, axis=1, keepdims=True)
+    assert np.abs(pointing - want).max() < 1e-9
