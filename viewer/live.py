@@ -71,33 +71,45 @@ class FrameBox:
         with self._lock:
             return self._q.pop() if self._q else None
 
+    def sink(self, frame) -> None:
+        """A sink for the realtime loop: takes any frame with ``.pose`` (rotations, root_position) and ``.t``."""
+        pose = frame.pose
+        if pose is not None:
+            self.push(pose.rotations, pose.root_position, float(getattr(frame, "t", 0.0)))
+
+
+def demo_pose(skeleton, t: float):
+    """The generated motion at time ``t`` (s): walking in place with swinging arms and an elbow that curls (so
+    the biceps bulges). Returns rotations (J, 4) and root position (3,). Joints the skeleton lacks are skipped."""
+    names = set(skeleton.names)
+    ph = 2 * np.pi * t / 1.2
+    e = np.zeros((len(skeleton), 3))
+
+    def put(name, axis, value):
+        if name in names:
+            e[skeleton.index(name), axis] = value
+
+    put("l_hip", 0, -0.45 * np.sin(ph))
+    put("r_hip", 0, 0.45 * np.sin(ph))
+    put("l_knee", 0, 0.7 * max(0.0, np.sin(ph + 1.2)))
+    put("r_knee", 0, 0.7 * max(0.0, -np.sin(ph + 1.2)))
+    put("l_shoulder", 0, 0.4 * np.sin(ph))
+    put("r_shoulder", 0, -0.4 * np.sin(ph))
+    put("l_elbow", 0, -0.3 - 0.9 * (0.5 + 0.5 * np.sin(ph)))
+    put("r_elbow", 0, -0.3 - 0.9 * (0.5 - 0.5 * np.sin(ph)))
+    put("vl5", 1, 0.15 * np.sin(ph))
+    root = skeleton.centers[0] + np.array([0.0, 0.015 * np.cos(2 * ph), 0.0])
+    return quat_from_euler(e, "XYZ"), root
+
 
 def demo_motion(skeleton, rate: float = 30.0, seconds: float | None = None,
                 realtime: bool = False) -> Iterator[LiveFrame]:
-    """A generated motion for any H-Anim skeleton: walking in place with swinging arms and an elbow that curls
-    (so the biceps bulges). Joints the skeleton lacks are skipped. Endless unless ``seconds`` is given.
-    ``realtime`` stamps each frame with the wall clock instead of k / rate, like a live loop would."""
-    names = set(skeleton.names)
+    """:func:`demo_pose` as a frame source: endless unless ``seconds`` is given; ``realtime`` stamps each frame
+    with the wall clock instead of k / rate, like a live loop would."""
     k = 0
     start = time.perf_counter()
     while seconds is None or k < seconds * rate:
         t = time.perf_counter() - start if realtime else k / rate
-        ph = 2 * np.pi * t / 1.2
-        e = np.zeros((len(skeleton), 3))
-
-        def put(name, axis, value):
-            if name in names:
-                e[skeleton.index(name), axis] = value
-
-        put("l_hip", 0, -0.45 * np.sin(ph))
-        put("r_hip", 0, 0.45 * np.sin(ph))
-        put("l_knee", 0, 0.7 * max(0.0, np.sin(ph + 1.2)))
-        put("r_knee", 0, 0.7 * max(0.0, -np.sin(ph + 1.2)))
-        put("l_shoulder", 0, 0.4 * np.sin(ph))
-        put("r_shoulder", 0, -0.4 * np.sin(ph))
-        put("l_elbow", 0, -0.3 - 0.9 * (0.5 + 0.5 * np.sin(ph)))
-        put("r_elbow", 0, -0.3 - 0.9 * (0.5 - 0.5 * np.sin(ph)))
-        put("vl5", 1, 0.15 * np.sin(ph))
-        root = skeleton.centers[0] + np.array([0.0, 0.015 * np.cos(2 * ph), 0.0])
-        yield LiveFrame(quat_from_euler(e, "XYZ"), root, t)
+        rot, root = demo_pose(skeleton, t)
+        yield LiveFrame(rot, root, t)
         k += 1

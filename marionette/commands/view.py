@@ -156,8 +156,8 @@ def render_command(
 
 def preview_command(
     clip_path: str = typer.Argument(None, metavar="[CLIP]", help="motion file to play"),
-    live: bool = typer.Option(False, "--live", help="show live frames (a generated motion until the realtime "
-                                                    "loop feeds viewer.live.FrameBox)"),
+    live: bool = typer.Option(False, "--live", help="show the realtime loop live (retarget.loop driving a "
+                                                    "generated motion into the preview)"),
     skin: str = typer.Option("default", help=SKIN_HELP),
     size: str = typer.Option("960x720", help="window size WxH"),
     method: str = typer.Option("lbs", help="skinning: lbs or dqs"),
@@ -171,41 +171,72 @@ def preview_command(
     if (clip_path is None) == (not live):
         raise ViewerError("give a CLIP or --live (not both)")
     wh = parse_size(size)
+    if method not in ("lbs", "dqs"):
+        raise ViewerError(f"--method must be lbs or dqs, got {method!r}")
     if live:
         from rig import humanoid
-        from viewer.live import demo_motion
         skeleton = humanoid(1)
-        source = demo_motion(skeleton, realtime=has_display())
         clip = None
     else:
         clip = load_clip(clip_path)
         skeleton = clip.skeleton
-        source = None
     body = load_skin(skin, skeleton)
     if not has_display():
         typer.echo(f"no display (DISPLAY/WAYLAND_DISPLAY unset): writing {out} instead", err=True)
-        _write_instead(body, skeleton, clip, source, out, wh, method, seconds)
+        _write_instead(body, skeleton, clip, out, wh, method, seconds)
         return
-    run_window(body, skeleton, clip=clip, source=source, size=wh, method=method)
+    if clip is not None:
+        run_window(body, skeleton, clip=clip, size=wh, method=method)
+        return
+    import threading
+
+    from viewer.live import FrameBox
+    box = FrameBox()
+    loop = _live_loop(skeleton, [box.sink], rate_hz=60.0)
+    # the loop keeps its own clock in its own thread; the window shows whatever arrived last
+    threading.Thread(target=loop.run, args=(24 * 3600.0,), daemon=True).start()
+    run_window(body, skeleton, source=box, size=wh, method=method)
 
 
-def _write_instead(body, skeleton, clip, source, out, wh, method, seconds):
-    import itertools
+def _live_loop(skeleton, sinks, rate_hz: float):
+    """The realtime loop of retarget, with the generated motion of viewer.live as its source."""
+    from retarget.loop import Frame, Loop
+    from rig import Pose
+    from viewer.live import demo_pose
 
+    def source(t: float) -> Frame:
+        rot, root = demo_pose(skeleton, t)
+        return Frame(t, Pose(skeleton, rot, root))
+
+    return Loop(source, sinks=sinks, rate_hz=rate_hz)
+
+
+def _write_instead(body, skeleton, clip, out, wh, method, seconds):
     from viewer.export import FrameWriter, output_kind
+    from viewer.live import FrameBox
     from viewer.renderer import Renderer
     from viewer.scene import ClipScene, LiveScene
 
     output_kind(out)
-    r = Renderer(body, wh, method=method)
+    r = Renderer(body, wh, method=method, cull=body.name.startswith("default:"))
     try:
         if clip is None:
+            # the same path as the window: loop -> FrameBox sink -> preview, one rendered frame per tick
             scene = LiveScene(body, skeleton)
+            box = FrameBox()
+            shots = []
+
+            def show(frame):
+                box.sink(frame)
+                shots.append(r.render(*scene.frame(box(), wh[0] / wh[1])))
+
             rate = 30.0
-            frames = list(itertools.islice(source, int(seconds * rate)))
-            with FrameWriter(out, rate, len(frames)) as w:
-                for f in frames:
-                    w.write(r.render(*scene.frame(f, wh[0] / wh[1])))
+            stats = _live_loop(skeleton, [show], rate_hz=rate).run(seconds)
+            with FrameWriter(out, rate, len(shots)) as w:
+                for img in shots:
+                    w.write(img)
+            typer.echo(f"live loop: {stats.ticks} ticks at {stats.rate_hz:.1f} Hz ({stats.overruns} overruns)",
+                       err=True)
         else:
             scene = ClipScene(body, clip)
             with FrameWriter(out, clip.rate, clip.frames) as w:

@@ -70,9 +70,11 @@ def test_preview_without_a_display_says_so_and_writes_a_file(tmp_path, walk_bvh,
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     out = tmp_path / "preview.gif"
-    assert main(["preview", "--live", "--out", str(out), "--size", "64x48", "--seconds", "0.2"]) == 0
-    assert "no display" in capsys.readouterr().err
-    assert iio.imread(out).shape[0] == 6
+    assert main(["preview", "--live", "--out", str(out), "--size", "64x48", "--seconds", "0.3"]) == 0
+    err = capsys.readouterr().err
+    assert "no display" in err and "live loop:" in err          # frames came through retarget's realtime loop
+    ticks = int(err.split("live loop: ")[1].split()[0])
+    assert iio.imread(out).shape[0] == ticks >= 2              # one picture per tick that ran
     assert main(["preview", str(walk_bvh), "--out", str(out), "--size", "64x48"]) == 0
     assert iio.imread(out).shape[0] == 6
     assert main(["preview"]) == 2
