@@ -138,7 +138,7 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
         add(mtp_p, toe_p - foot_dir * 0.01 * s, 0.026, 0.018, toe_owner)
         # arms: deltoid, upper arm, forearm, a flat hand
         arm = _unit(elb - sho)
-        add(sho - arm * 0.01 * s, sho + arm * 0.07 * s, 0.052, 0.047, idx(f"{side}_shoulder"))
+        add(sho - arm * 0.01 * s, sho + arm * 0.07 * s, 0.048, 0.045, idx(f"{side}_shoulder"))
         add(sho, elb, 0.046, 0.036, idx(f"{side}_shoulder"))
         # forearm and hand sit a little outward of their bones (the carrying angle), clear of hip and thigh
         fore = _unit(wri - elb)
@@ -154,7 +154,7 @@ def anatomical_capsules(skel: Skeleton) -> list[Capsule] | None:
         # shoulder girdle: the clavicle's own joint where the skeleton has one, otherwise the chest
         girdle = sh_mid - up * 0.03 * s
         owner = idx(f"{side}_sternoclavicular") if f"{side}_sternoclavicular" in skel else -1
-        add(girdle + lat * sgn * 0.04 * s, sho - up * 0.01 * s, 0.055, 0.048, owner)
+        add(girdle + lat * sgn * 0.04 * s, sho - up * 0.012 * s, 0.052, 0.045, owner)
     # trunk: two columns from the hips to the shoulders, each vertex to its nearest spine bone
     for sgn in (1.0, -1.0):
         # narrow enough that the hanging arms and hands stay apart from the trunk (no webbing when raised)
