@@ -156,10 +156,6 @@ class SphericalLimits:
                 out.append(([(x[0], x[1], np.sin(hi)), (y[0], y[1], s * np.cos(hi))], 0.0))
         return out
 
-    @property
-    def n_functions(self) -> int:
-        return len(self._functions())
-
     def functions(self, m0, mc, ms):
         """Limit functions of M(psi) = m0 + cos(psi) mc + sin(psi) ms, each (N, 3, 3) -> coefficients A, B, C
         (N, E) of ``A cos psi + B sin psi + C``; their signs index :attr:`sign_table`."""

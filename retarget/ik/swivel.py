@@ -1,12 +1,13 @@
 """Feasible swivel angles: joint limits turned into arcs of the swivel circle, in closed form, batch-first.
 
-Each limited spherical joint's rotation is M(psi) = M0 + cos(psi) Mc + sin(psi) Ms. An Euler angle of it reaches a
-limit (or the joint reaches gimbal lock, where its outer angles may jump) exactly where one of a few equations
-``A cos psi + B sin psi + C = 0`` holds (:meth:`SphericalLimits.root_equations`), each with at most two roots.
-Between consecutive roots nothing changes, so one evaluation at each arc's midpoint classifies the whole arc.
-Adjacent feasible arcs merge into runs around the circle; the free swivel is the middle of the longest run
-(IKAN's rule), a requested swivel outside every run moves to the nearest run end, and where no run exists the
-angle of least total violation is taken (and the caller flags it).
+Each limited spherical joint's rotation is M(psi) = M0 + cos(psi) Mc + sin(psi) Ms, and each of its per-axis limits
+is the sign of a function ``f = A cos psi + B sin psi + C`` of its entries (:meth:`SphericalLimits.functions`; both
+Euler families are read from the same signs through :attr:`SphericalLimits.sign_table`). Each function has at most
+two roots, and between consecutive roots no sign changes: the signs are evaluated once, on the longest arc, and
+flipped root by root around the circle, which classifies every arc without evaluating it. Adjacent feasible arcs
+merge into runs; the free swivel is the middle of the longest run (IKAN's rule), a requested swivel outside every
+run moves to the nearest run end, and where no run exists the angle of least total violation is taken (and the
+caller flags it).
 """
 from __future__ import annotations
 
