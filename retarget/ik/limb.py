@@ -298,13 +298,11 @@ class Limb:
             w = np.where(wn > 1e-12, w / np.where(wn > 1e-12, wn, 1.0), h)
             goal = rotation_between(h, w)
         theta, has_other = ch.hinge_angle(dc, other)
-        a, b, c, u, v = ch.root_family(nd, theta)
+        a, b, c, u, v, frames = ch.root_family(nd, theta)
         rh = hinge_matrix(theta)
         joints = [(self.root_limits, a, b, c)]
         if goal is not None:
-            rht = np.swapaxes(rh, -1, -2)
-            fam2 = [rht @ np.swapaxes(x, -1, -2) @ goal for x in (a, b, c)]
-            joints.append((self.end_limits, *fam2))
+            joints.append((self.end_limits, *ch.end_family(nd, u, frames, theta, goal)))
         pb.pref = None
         if reference is not None:
             e = points(reference, n, "reference positions")
@@ -323,7 +321,7 @@ class Limb:
         r1 = at(*pb.abc, psi)
         ang1, v1 = self.root_limits.best_angles(r1)
         if goal is not None:
-            r2 = np.swapaxes(r1 @ rh, -1, -2) @ goal
+            r2 = at(*pb.joints[1][1:], psi)
             ang2, v2 = self.end_limits.best_angles(r2)
         else:  # position only: the end keeps its zero (or nearest-to-zero) rotation, the same for every target
             r2 = np.broadcast_to(self.end_zero, (n, 3, 3))

@@ -141,7 +141,11 @@ class SRSChain:
     def root_family(self, n, theta):
         """R1(psi) = A + cos(psi) B + sin(psi) C for unit targets n (N, 3) at hinge angles theta (N,).
 
-        Returns A, B, C (N, 3, 3) and the circle axes u, v (N, 3)."""
+        R1(psi) = R_n(side psi) R0 with R0 = [n u w] [a0 b0 c0]^T (w = n x u): the rest frame (end direction a0,
+        middle-joint side b0) taken onto the target frame. Because n^T R0 = a0^T, n x u = w and n x w = -u, the three
+        parts are sums of outer products: A = n a0^T, B = u b0^T + w c0^T, C = side (w b0^T - u c0^T).
+        Returns A, B, C (N, 3, 3), the circle axes u, v (N, 3) and the frames (a0, b0, c0, w) for :meth:`end_family`.
+        """
         p0 = self.end_rest(theta)
         a0 = p0 / np.sqrt(np.einsum("ni,ni->n", p0, p0))[:, None]
         d1 = self.d1
@@ -150,23 +154,48 @@ class SRSChain:
         bend = np.stack([np.zeros(len(a0)), -a0[:, 2], a0[:, 1]], axis=-1)
         bend *= self._bend_sign / np.maximum(np.hypot(a0[:, 1], a0[:, 2]), _EPS)[:, None]
         b0, _ = _unit(off, bend)
+        c0 = _cross(a0, b0)
         u, v = self.swivel_basis(n)
-        fr = np.stack([a0, b0, _cross(a0, b0)], axis=-1)            # rest frame: end direction, middle side
-        ft = np.stack([n, u, self.side * v], axis=-1)              # target frame at psi = 0 (n x u = side v)
-        r0 = ft @ np.swapaxes(fr, -1, -2)
-        a = n[:, :, None] * np.einsum("ni,nij->nj", n, r0)[:, None, :]   # n n^T R0: the part psi leaves alone
-        b = r0 - a
-        # [n]x R0, column by column, times side
-        n0, n1, n2 = (self.side * n[:, i, None] for i in range(3))
-        c = np.stack([n1 * r0[:, 2] - n2 * r0[:, 1], n2 * r0[:, 0] - n0 * r0[:, 2], n0 * r0[:, 1] - n1 * r0[:, 0]],
-                     axis=1)
-        return a, b, c, u, v
+        w = self.side * v
+        ub, wc, wb, uc = _outer(u, b0), _outer(w, c0), _outer(w, b0), _outer(u, c0)
+        a = _outer(n, a0)
+        b = ub + wc
+        c = wb - uc
+        if self.side < 0:
+            c = -c
+        return a, b, c, u, v, (a0, b0, c0, w)
+
+    def end_family(self, n, u, frames, theta, goal):
+        """R2(psi) = (R1(psi) R_x(theta))^T G = EA + cos(psi) EB + sin(psi) EC for end orientations G (N, 3, 3).
+
+        With R1's outer-product parts, (p q^T R_x)^T G = (R_x^T q) (G^T p)^T: every part is again a few outer products.
+        """
+        a0, b0, c0, w = frames
+        ct, st = np.cos(theta)[:, None], np.sin(theta)[:, None]
+
+        def back(x):  # R_x(theta)^T x
+            return np.stack([x[:, 0], ct[:, 0] * x[:, 1] + st[:, 0] * x[:, 2], ct[:, 0] * x[:, 2] - st[:, 0] * x[:, 1]],
+                            axis=-1)
+
+        ra, rb, rc = back(a0), back(b0), back(c0)
+        gn, gu, gw = (np.einsum("nji,nj->ni", goal, x) for x in (n, u, w))
+        ea = _outer(ra, gn)
+        eb = _outer(rb, gu) + _outer(rc, gw)
+        ec = _outer(rb, gw) - _outer(rc, gu)
+        if self.side < 0:
+            ec = -ec
+        return ea, eb, ec
 
 
 def _cross(a, b):
     """Row-wise cross products of (N, 3) arrays (np.cross's generality costs more than the arithmetic here)."""
     return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
                      a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=-1)
+
+
+def _outer(a, b):
+    """Row-wise outer products (N, 3) x (N, 3) -> (N, 3, 3)."""
+    return a[:, :, None] * b[:, None, :]
 
 
 def wrap_pm(x):
