@@ -3,9 +3,10 @@
 1. Parts: every vertex belongs to a body part and is bound to that part's joint (the left thigh to the left hip).
    Parts come with the mesh (the default skin knows which capsule made each vertex) or are taken from the nearest
    bone within ``reach``.
-2. Highly movable joints: a vertex of a neighbouring part closer to joint j than j's threshold is bound to the
-   other part's joint too, with a weight that falls inversely with its distance to j: 1/2 on the joint's own
-   surface (so both sides of the crease agree) down to 0 at the threshold, ``w = (1/d - 1/t) / (1/r - 1/t) / 2``.
+2. Highly movable joints: a vertex closer to joint j than j's threshold (of a part at most two joints from j) is
+   bound to j too (or, in j's own part, to j's parent), with a weight that falls inversely with its distance to
+   j: 1/2 on the joint's own surface (so both sides of the crease agree) down to 0 at the threshold,
+   ``w = (1/d - 1/t) / (1/r - 1/t) / 2``.
 3. Holes: vertices step 1 could not place are reported and bound to their nearest bone (the automatic stand-in
    for the seed's manual correction). At most four weights per vertex are kept, renormalised to sum 1.
 """
@@ -70,6 +71,18 @@ def movable_joints(skel: Skeleton) -> np.ndarray:
     return np.flatnonzero((rng >= MOVABLE_RANGE) & (np.arange(len(skel)) > 0))
 
 
+def _hops(skel: Skeleton) -> np.ndarray:
+    """(J, J) number of bones between every two joints."""
+    j = len(skel)
+    d = np.full((j, j), j + 1)
+    np.fill_diagonal(d, 0)
+    c = np.arange(1, j)
+    d[c, skel.parents[c]] = d[skel.parents[c], c] = 1
+    for k in range(j):
+        d = np.minimum(d, d[:, k:k + 1] + d[k:k + 1, :])
+    return d
+
+
 def _longest_bone(skel: Skeleton, j: int) -> float:
     p = skel.parents[j]
     lens = [np.linalg.norm(skel.centers[j] - skel.centers[p])]
@@ -83,7 +96,7 @@ def _threshold(skel: Skeleton, j: int, radius: float) -> float:
     lens += [np.linalg.norm(skel.centers[c] - skel.centers[j]) for c in np.flatnonzero(skel.parents == j)]
     lens += [np.linalg.norm(s.offset) for s in skel.sites if s.joint == j]
     lens = [x for x in lens if x > 1e-9] or [radius]
-    return float(min(max(0.45 * min(lens), 1.3 * radius), max(0.6 * max(lens), 1.3 * radius)))
+    return float(min(max(0.45 * min(lens), 2.0 * radius), max(0.6 * max(lens), 2.0 * radius)))
 
 
 def bind(skin, reach: float | None = None, thresholds: dict | None = None) -> BindReport:
@@ -113,16 +126,21 @@ def bind(skin, reach: float | None = None, thresholds: dict | None = None) -> Bi
     w[np.arange(nv), parts] = 1.0
     # step 2: blend across each highly movable joint
     used = {}
+    hops = _hops(skel)
     for j in movable_joints(skel):
         p = int(skel.parents[j])
-        near = np.flatnonzero((parts == j) | (parts == p))
-        if len(near) == 0:
+        # the two parts the joint connects set its radius; any part up to two joints away may be blended in
+        # (LOA 1 trunk vertices of the root part reach the hip), never a far one (a hand hanging by the hip)
+        own = np.flatnonzero((parts == j) | (parts == p))
+        if len(own) == 0:
             continue
-        dj = np.linalg.norm(v[near] - skel.centers[j], axis=1)
+        dj = np.linalg.norm(v[own] - skel.centers[j], axis=1)
         local = dj < _longest_bone(skel, j)  # the body around this joint, not stray far-off vertices
         if not np.any(local):
             continue
         radius = float(np.percentile(dj[local], 2))
+        near = np.flatnonzero(hops[j, parts] <= 2)
+        dj = np.linalg.norm(v[near] - skel.centers[j], axis=1)
         t = float(thresholds[skel.names[j]]) if thresholds and skel.names[j] in thresholds else \
             _threshold(skel, j, radius)
         if t <= radius:

@@ -210,7 +210,10 @@ def polygonise(capsules: list[Capsule], spacing: float):
         g = np.stack(np.meshgrid(axes[0][i0[0]:i1[0]], axes[1][i0[1]:i1[1]], axes[2][i0[2]:i1[2]],
                                  indexing="ij"), axis=-1)
         vol[i0[0]:i1[0], i0[1]:i1[1], i0[2]:i1[2]] += cap.field(g).astype(np.float32)
-    verts, faces, normals, _ = marching_cubes(vol, level=1.0, spacing=(spacing,) * 3, allow_degenerate=False)
+    # polygonise the log of the field: near the surface it grows almost linearly with depth, so marching cubes'
+    # linear interpolation along cell edges places vertices (and gradient normals) without grid-sized ripples
+    vol = np.log(np.maximum(vol, np.float32(1e-30)))
+    verts, faces, normals, _ = marching_cubes(vol, level=0.0, spacing=(spacing,) * 3, allow_degenerate=False)
     verts = verts.astype(float) + lo
     faces = faces.astype(np.int64)
     # orient outward: the enclosed volume must come out positive
