@@ -36,30 +36,34 @@ def motion(skel, frames=30):
     return Clip.from_euler(skel, e, "XYZ", rate=30)
 
 
-def bench(skin, clip, ctx, n, size=(640, 480), samples=4, floor=True):
+def bench(skin, clip, ctx, n, size=(640, 480), samples=4, floor=True, chunk=5):
     """Frames/s drawing ``skin`` as `marionette render` does (MSAA, floor and shadow; ``samples``=0 and
-    ``floor``=False give the bare skinned draw)."""
+    ``floor``=False give the bare skinned draw). GPU and baseline frames alternate in chunks of ``chunk`` so
+    that load from other work on the machine falls on both alike."""
     scene = ClipScene(skin, clip, layers=("skin",))
     r = Renderer(skin, size, ctx=ctx, samples=samples, cull=True)
     frames = [scene.frame(i, size[0] / size[1]) for i in range(len(scene))]
-    r.render(*frames[0], floor=floor)  # warm up (shader compile, first allocation)
-    t0 = time.perf_counter()
-    for i in range(n):
-        r.render(*frames[i % len(frames)], floor=floor)
-    gpu = n / (time.perf_counter() - t0)
-    # baseline: numpy LBS of every vertex, then the mesh uploaded and drawn with identity bones
     eye = np.broadcast_to(np.eye(4), (len(skin.skeleton), 4, 4))
     normals = skin.rest_normals()
-    t0 = time.perf_counter()
-    skin_s = 0.0
-    for i in range(n):
-        state, cam = frames[i % len(frames)]
-        a = time.perf_counter()
-        pos, nrm = lbs(skin.vertices, skin.joints, skin.weights, state.matrices, normals)
-        skin_s += time.perf_counter() - a
-        r.set_vertices(pos, nrm)
-        r.render(FrameState(eye), cam, floor=floor)
-    cpu = n / (time.perf_counter() - t0)
+    r.render(*frames[0], floor=floor)  # warm up (shader compile, first allocation)
+    gpu_s = cpu_s = skin_s = 0.0
+    for start in range(0, n, chunk):
+        ks = range(start, min(n, start + chunk))
+        r.set_vertices(skin.vertices, normals)
+        t0 = time.perf_counter()
+        for i in ks:
+            r.render(*frames[i % len(frames)], floor=floor)
+        gpu_s += time.perf_counter() - t0
+        # baseline: numpy LBS of every vertex, then the mesh uploaded and drawn with identity bones
+        t0 = time.perf_counter()
+        for i in ks:
+            state, cam = frames[i % len(frames)]
+            a = time.perf_counter()
+            pos, nrm = lbs(skin.vertices, skin.joints, skin.weights, state.matrices, normals)
+            skin_s += time.perf_counter() - a
+            r.set_vertices(pos, nrm)
+            r.render(FrameState(eye), cam, floor=floor)
+        cpu_s += time.perf_counter() - t0
     r.set_vertices(skin.vertices, normals)
     # skinning alone: vertex shader with transform feedback against numpy
     m = frames[0][0].matrices
@@ -69,6 +73,7 @@ def bench(skin, clip, ctx, n, size=(640, 480), samples=4, floor=True):
         r.skin_on_gpu(m)
     tf = (time.perf_counter() - t0) / n
     r.release()
+    gpu, cpu = n / gpu_s, n / cpu_s
     return {"vertices": len(skin.vertices), "triangles": len(skin.faces), "bones": len(skin.skeleton),
             "fps_gpu_skinning": round(gpu, 1), "fps_numpy_skinning_baseline": round(cpu, 1),
             "speedup_vs_baseline": round(gpu / cpu, 2),
