@@ -39,7 +39,8 @@ def test_render_mp4_and_numbered_pngs(tmp_path, walk_bvh):
     one, side = tmp_path / "one.png", tmp_path / "side.png"
     assert main(["render", str(walk_bvh), "--out", str(one), "--size", "96x72", "--frames", "2"]) == 0
     assert imageio.imread(one).shape == (72, 96, 3)
-    assert main(["render", str(walk_bvh), "--out", str(side), "--size", "96x72", "--frames", "2", "--view", "side"]) == 0
+    assert main(["render", str(walk_bvh), "--out", str(side), "--size", "96x72", "--frames", "2",
+                 "--view", "side"]) == 0
     assert np.abs(imageio.imread(side).astype(int) - imageio.imread(one).astype(int)).max() > 50
 
 
