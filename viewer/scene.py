@@ -158,5 +158,5 @@ def display_clip(clip):
         out = Clip(new, out.rotations, out.root_position + shift, out.rate, out.offsets, out.meta)
         if out.offsets is not None:
             out.offsets[:, 0] += shift
-        notes.append(f"lifted by {-low:.3f} m to stand on the floor")
+        notes.append(f"{'lifted' if low < 0 else 'lowered'} by {abs(low):.3f} m to stand on the floor")
     return out, notes
