@@ -155,7 +155,7 @@ def render_command(
 
 
 def preview_command(
-    clip_path: str = typer.Argument(None, metavar="[CLIP]", help="motion file to play"),
+    clip_path: str = typer.Argument(None, metavar="CLIP", help="motion file to play"),
     live: bool = typer.Option(False, "--live", help="show the realtime loop live (retarget.loop driving a "
                                                     "generated motion into the preview)"),
     skin: str = typer.Option("default", help=SKIN_HELP),
