@@ -27,7 +27,7 @@ from .inputs import points, rotation_between, rotations
 from .inputs import targets as targets_of
 from .spherical import SphericalLimits
 from .srs import SRSChain, at, hinge_matrix
-from .swivel import choose_swivel
+from .swivel import choose_swivel, pinned_swivel
 
 _FREE = (np.full(3, -np.pi), np.full(3, np.pi))
 #: rows solved at a time: large enough to amortise numpy's per-call cost, small enough to stay in cache
@@ -142,6 +142,8 @@ class Limb:
             projection = self._natural_projection(probe)
         self.chain = SRSChain(off[m], off[e], hl[0], hl[1], projection, self.side)
         self.end_zero = self.end_limits.matrix(self.end_limits.clip(np.zeros((3, 1)))[:, 0])
+        # the scalar path knows the interval rule only, not the pinned-axis one
+        self._fast_ok = self.root_limits.pinned is None and self.end_limits.pinned is None
         self._scalar = None
 
     @staticmethod
@@ -246,9 +248,6 @@ class Limb:
                 psi, feasible = np.where(take, psi2, psi), feasible | take
         return self._finish(pb, psi, feasible)
 
-    #: subclasses with their own swivel rule turn the scalar path off
-    _fast_ok = True
-
     def _solve_fast(self, t, orientations, swivel):
         if self._scalar is None:
             self._scalar = ScalarLimb(self)
@@ -314,6 +313,9 @@ class Limb:
         return pb
 
     def _choose(self, pb, preferred):
+        for which, jt in enumerate(pb.joints):
+            if jt[0].pinned is not None:   # a two-axis joint fixes the swivel (the first one met, root first)
+                return pinned_swivel(pb.joints, which, pb.n, preferred)
         return choose_swivel(pb.joints, pb.n, preferred)
 
     def _finish(self, pb, psi, feasible):

@@ -28,8 +28,7 @@ from rig.rotation import matrix_to_quat, quat_to_matrix
 
 from ..errors import RetargetError
 from .limb import Limb
-from .spherical import TWO_PI, _axis_matrix, wrap
-from .swivel import choose_swivel, violation
+from .spherical import _axis_matrix
 
 _LETTERS = "XYZ"
 
@@ -89,8 +88,6 @@ class ServoLimb(Limb):
         self._signs = [np.array([a.axis_sign for a in acts]) for acts in (ra, ma, ea)]
 
     # --- solving -------------------------------------------------------------------------------------------
-    _fast_ok = False  # the pinned-axis rule lives in the batch path only
-
     def solve(self, targets, orientations=None, *, aim=None, axis=None, swivel=None, reference=None, base=None):
         if (orientations is not None or aim is not None) and self.end_missing > 1:
             raise RetargetError(f"{self.names[2]} has {3 - self.end_missing} actuator(s) in profile "
@@ -103,32 +100,6 @@ class ServoLimb(Limb):
             parts.append(ang[..., slot, :len(axes)] * sign)
         info.actuators = np.concatenate(parts, axis=-1)
         return q, info
-
-    def _choose(self, pb, preferred):
-        pinned = [(jt, miss) for jt, miss in zip(pb.joints, (self.root_missing, self.end_missing)) if miss == 1]
-        if not pinned:
-            return choose_swivel(pb.joints, pb.n, preferred)
-        (lim, m0, mc, ms), _ = pinned[0]
-        i, j, _k = lim.ijk
-        a, b, c = mc[:, i, j], ms[:, i, j], m0[:, i, j]
-        r = np.hypot(a, b)
-        d = np.arctan2(b, a)
-        ratio = -c / np.maximum(r, 1e-300)
-        w = np.arccos(np.where(np.abs(ratio) <= 1.0, ratio, np.nan))
-        # where the pin cannot be met, the swivel that comes closest (|m_ij| smallest) stands in for the roots
-        near = np.where(np.abs(c + r) < np.abs(c - r), d, d + np.pi)
-        cand = wrap(np.stack([d + w, d - w, near], axis=1))
-        has_root = ~np.isnan(w)
-        cand[:, 2] = np.where(has_root, cand[:, 0], cand[:, 2])
-        cand = np.where(np.isnan(cand), cand[:, 2:3], cand)
-        v = violation(pb.joints, cand)
-        pref = np.zeros(pb.n) if preferred is None else np.broadcast_to(np.asarray(preferred, float), (pb.n,))
-        gap = np.abs(wrap(cand - pref[:, None]))
-        ok = v <= 1e-10
-        score = np.where(ok, gap, TWO_PI + v)
-        pick = np.argmin(score, axis=1)
-        rows = np.arange(pb.n)
-        return cand[rows, pick], ok[rows, pick]
 
     # --- servo angles ----------------------------------------------------------------------------------------
     def rotations(self, actuators) -> np.ndarray:

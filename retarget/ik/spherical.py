@@ -70,6 +70,16 @@ class SphericalLimits:
     def unlimited(self) -> bool:
         return bool(np.all(self.free))
 
+    @property
+    def pinned(self):
+        """(row, col) of the matrix entry that must vanish when exactly one angle has a zero range (a two-axis
+        joint, that angle held at 0: a = 0 <=> m_jk = 0, b = 0 <=> m_ik = 0, c = 0 <=> m_ij = 0), else None."""
+        zero = np.flatnonzero(self.span <= 0.0)
+        if len(zero) != 1 or self.lower[zero[0]] % TWO_PI != 0.0:
+            return None
+        i, j, k = self.ijk
+        return [(j, k), (i, k), (i, j)][int(zero[0])]
+
     # --- matrix entries ------------------------------------------------------------------------------------
     def entry_index(self) -> list[tuple[int, int]]:
         """The (row, col) entries the decomposition reads: m_ik, m_jk, m_kk, m_ij, m_ii."""

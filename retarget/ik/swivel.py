@@ -137,3 +137,32 @@ def choose_swivel(joints, n: int, preferred=None):
         v = violation(sub, cand)
         psi[stuck] = wrap(cand[np.arange(len(cand)), np.argmin(v, axis=1)])
     return psi, feasible
+
+
+def pinned_swivel(joints, which: int, n: int, preferred=None):
+    """Swivel angles for limbs where joint ``which`` has one angle pinned at zero (a two-axis joint).
+
+    The pin is one entry of that joint's M(psi) vanishing, ``A cos psi + B sin psi + C = 0``: at most two roots,
+    and no search. Of the roots, the one within every limit is taken (the one nearest ``preferred``, 0 by default,
+    when both are); with no root within limits, or no root at all, the least-violating candidate (the roots and the
+    swivel closest to meeting the pin) is returned and flagged. Returns psi (N,) and feasible (N,) bool.
+    """
+    lim, m0, mc, ms = joints[which]
+    r_, c_ = lim.pinned
+    a, b, c = mc[:, r_, c_], ms[:, r_, c_], m0[:, r_, c_]
+    r = np.hypot(a, b)
+    d = np.arctan2(b, a)
+    ratio = -c / np.maximum(r, 1e-300)
+    w = np.arccos(np.where(np.abs(ratio) <= 1.0, ratio, np.nan))
+    # where the pin cannot be met, the swivel that comes closest (|entry| smallest) stands in for the roots
+    near = np.where(np.abs(c + r) < np.abs(c - r), d, d + np.pi)
+    cand = wrap(np.stack([d + w, d - w, near], axis=1))
+    cand[:, 2] = np.where(np.isnan(w), cand[:, 2], cand[:, 0])
+    cand = np.where(np.isnan(cand), cand[:, 2:3], cand)
+    v = violation(joints, cand)
+    pref = np.zeros(n) if preferred is None else np.broadcast_to(np.asarray(preferred, float), (n,))
+    gap = np.abs(wrap(cand - pref[:, None]))
+    ok = v <= 1e-10
+    pick = np.argmin(np.where(ok, gap, TWO_PI + v), axis=1)
+    rows = np.arange(n)
+    return cand[rows, pick], ok[rows, pick]

@@ -356,3 +356,21 @@ def test_aiming_within_limits_is_exact_when_flagged_ok():
     want = aim[ok] - x[ok]
     want /= np.linalg.norm(want, axis=1, keepdims=True)
     assert np.abs(pointing - want).max() < 1e-9
+
+
+def test_a_two_axis_end_joint_fixes_the_swivel_exactly():
+    # a wrist with no twist (y range [0, 0]): the pin decides the swivel, position and orientation still exact
+    sk = humanoid(1)
+    e = sk.index("l_radiocarpal")
+    sk.lower[e, 1] = sk.upper[e, 1] = 0.0
+    limb = Limb(sk, "l_shoulder", "l_elbow", "l_radiocarpal")
+    q0, g0 = random_poses(limb, 2000, np.random.default_rng(13))
+    x = limb.forward(q0)
+    q, info = limb.solve(x, g0)
+    assert np.all(info.ok)
+    end = quat_to_matrix(q[:, 0]) @ quat_to_matrix(q[:, 1]) @ quat_to_matrix(q[:, 2])
+    assert np.abs(limb.forward(q) - x).max() < 1e-9 and np.abs(end - g0).max() < 1e-9
+    assert np.all(within_limits(limb, q))
+    assert np.abs(matrix_to_euler(quat_to_matrix(q[:, 2]), ORDER)[:, 2]).max() < 1e-12   # no twist at all
+    q1, i1 = limb.solve(x[0], g0[0])
+    assert np.allclose(q1, q[0]) and bool(i1.ok)
