@@ -50,6 +50,19 @@ class ScalarLimb:
                     unlimited=lim.unlimited)
 
 
+def is_rotation(m, tol: float = 1e-6) -> bool:
+    """A finite, orthonormal, right-handed 3x3 (nested lists): the check the batch path makes, in scalar math."""
+    (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = m
+    cols = ((a0, b0, c0), (a1, b1, c1), (a2, b2, c2))
+    for i in range(3):
+        for j in range(i, 3):
+            d = cols[i][0] * cols[j][0] + cols[i][1] * cols[j][1] + cols[i][2] * cols[j][2] - (i == j)
+            if not abs(d) <= tol:  # also False for NaN
+                return False
+    det = a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
+    return det > 0
+
+
 def _angles(m, jt):
     """Euler angles within limits (either family) of a 3x3 tuple matrix, or None when neither family is."""
     i, j, k = jt["ijk"]

@@ -50,6 +50,11 @@ def rotations(o, n: int, what: str = "orientations") -> np.ndarray:
     if o.shape[-2:] != (3, 3):
         raise RetargetError(f"{what} must be (N, 3, 3) matrices or (N, 4) quaternions, got shape {o.shape}")
     o = _finite(o.reshape(-1, 3, 3), what)
+    off = np.abs(np.einsum("nki,nkj->nij", o, o) - np.eye(3)).max(axis=(1, 2)) if len(o) else np.zeros(0)
+    bad = (off > 1e-6) | (np.linalg.det(o) < 0) if len(o) else off > 0
+    if bad.any():
+        raise RetargetError(f"{what} must be rotation matrices (orthonormal, determinant +1); row "
+                            f"{int(np.argmax(bad))} is not")
     if o.shape[0] == 1:
         return np.broadcast_to(o, (n, 3, 3))
     if o.shape[0] != n:

@@ -22,7 +22,7 @@ from rig.rotation import matrix_to_quat, quat_to_matrix
 from rig.skeleton import Skeleton
 
 from ..errors import RetargetError
-from .fast import ScalarLimb, solve_one
+from .fast import ScalarLimb, is_rotation, solve_one
 from .inputs import points, rotation_between, rotations
 from .inputs import targets as targets_of
 from .spherical import SphericalLimits
@@ -258,9 +258,11 @@ class Limb:
                 if not (np.isfinite(o).all() and o @ o > 1e-24):
                     return None
                 o = quat_to_matrix(o)
-            if o.shape != (3, 3) or not np.isfinite(o).all():
-                return None  # the batch path explains what is wrong with it
+            if o.shape != (3, 3):
+                return None
             goal = o.tolist()
+            if not is_rotation(goal):
+                return None  # the batch path explains what is wrong with it
         if swivel is not None and np.ndim(swivel) != 0:
             return None
         out = solve_one(self._scalar, t, goal, swivel)
@@ -327,7 +329,8 @@ class Limb:
             ang2, v2 = self.end_limits.best_angles(r2)
         else:  # position only: the end keeps its zero (or nearest-to-zero) rotation, the same for every target
             r2 = np.broadcast_to(self.end_zero, (n, 3, 3))
-            ang2, v2 = (np.broadcast_to(x, (n,) + x.shape[1:]) for x in self.end_limits.best_angles(r2[:1]))
+            ang2, v2 = (np.broadcast_to(x, (n,) + x.shape[1:])
+                        for x in self.end_limits.best_angles(self.end_zero[None]))
         # rotations that were outside a limit are rebuilt from their clipped angles (the rest are exact already)
         fix1, fix2 = v1 > 0, v2 > 0
         if fix1.any():
@@ -342,7 +345,7 @@ class Limb:
             q[:, 0::2] = matrix_to_quat(np.stack([r1, r2], axis=1))
         else:
             q[:, 0] = matrix_to_quat(r1)
-            q[:, 2] = matrix_to_quat(r2[:1])[0] if not fix2.any() else matrix_to_quat(r2)
+            q[:, 2] = matrix_to_quat(self.end_zero) if not fix2.any() else matrix_to_quat(r2)
         q[:, 1, 0], q[:, 1, 1], q[:, 1, 2:] = np.cos(0.5 * theta), np.sin(0.5 * theta), 0.0
         angles = np.stack([ang1, np.stack([theta, np.zeros(n), np.zeros(n)], -1), ang2], axis=1)
         end = np.einsum("nij,nj->ni", r1, ch.end_rest(theta))

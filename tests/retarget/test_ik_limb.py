@@ -334,6 +334,8 @@ def test_any_limb_geometry_is_solved_exactly(dirs, l1, l2, hinge, seed):
     (lambda L: L.solve(np.zeros((2, 3)), aim=np.zeros((3, 3))), "aim points must be shaped"),
     (lambda L: L.solve(np.zeros((2, 3)), base=np.eye(3)), r"base must be shaped"),
     (lambda L: L.solve(np.zeros((2, 3)), swivel=np.nan), "swivel angles contain NaN"),
+    (lambda L: L.solve(np.zeros((2, 3)), np.diag([1.0, 1.0, -1.0])), "must be rotation matrices"),
+    (lambda L: L.solve([0.0, -0.5, 0.0], 2 * np.eye(3)), "must be rotation matrices"),
 ])
 def test_bad_inputs_are_one_clear_error(call, message):
     with pytest.raises(RetargetError, match=message):
