@@ -7,7 +7,8 @@ two roots, and between consecutive roots no sign changes: the signs are evaluate
 flipped root by root around the circle, which classifies every arc without evaluating it. Adjacent feasible arcs
 merge into runs; the free swivel is the middle of the longest run (IKAN's rule), a requested swivel outside every
 run moves to the nearest run end, and where no run exists the angle of least total violation is taken (and the
-caller flags it).
+caller flags it). A requested swivel that is already within every limit is its own answer: those rows are accepted
+from one evaluation of the signs and never build the arcs.
 """
 from __future__ import annotations
 
@@ -17,19 +18,6 @@ from .spherical import TWO_PI, wrap
 
 _EPS = 1e-14
 _ARC = 1e-12
-
-
-def _roots(a, b, c):
-    """Roots of a cos psi + b sin psi + c = 0, each (N, E) -> (N, 2E) in [-pi, pi], NaN where there is none."""
-    r = np.hypot(a, b)
-    ratio = -c / np.maximum(r, _EPS)
-    w = np.arccos(np.where((r > _EPS) & (np.abs(ratio) <= 1.0), ratio, np.nan))  # NaN: no root
-    d = np.arctan2(b, a)
-    out = np.concatenate([d + w, d - w], axis=1)
-    # d in [-pi, pi] and w in [0, pi]: one turn at most brings a root back into range
-    out -= TWO_PI * (out > np.pi)
-    out += TWO_PI * (out < -np.pi)
-    return out
 
 
 def violation(joints, psi, chunk: int = 4096):
@@ -48,17 +36,60 @@ def violation(joints, psi, chunk: int = 4096):
     return total
 
 
-def _sign_keys(fa, fb, fc, psi):
-    """Sign pattern (N, K) int of the limit functions (N, E) at angles psi (N, K): bit e = (function e > 0)."""
-    v = fa[:, None, :] * np.cos(psi)[..., None] + fb[:, None, :] * np.sin(psi)[..., None] + fc[:, None, :]
-    return ((v > 0) << np.arange(fa.shape[1])).sum(-1)
+def _key_at(fa, fb, fc, psi):
+    """Sign pattern (N,) of the limit functions (N, E) at one angle per row, psi (N,)."""
+    c, s = np.cos(psi)[:, None], np.sin(psi)[:, None]
+    v = fa * c
+    v += fb * s
+    v += fc
+    return (v > 0) @ (1 << np.arange(fa.shape[1]))
 
 
-def choose_swivel(joints, n: int, preferred=None):
+#: roots are sorted as floats carrying their function's index in their lowest mantissa bits (one np.sort instead of
+#: argsort + take_along_axis, which costs 4-10x more on rows this short); shifted into [8, 16) they share one
+#: exponent, so four index bits move a root by at most 16 ulps of 16: ~3e-14 rad, well below the _ARC (1e-12) under
+#: which coincident roots merge
+_SHIFT = 12.0
+_NONE = 100.0   # stands in for a missing root: sorts after every real one
+
+
+def _sorted_roots(fa, fb, fc):
+    """Roots of the limit functions (N, E), sorted per row: (roots (N, 2E), rad, with values above 2 pi standing in
+    for missing roots, sorted last; the index (N, 2E) int64 of the function each root belongs to)."""
+    e = fa.shape[1]
+    mask = np.int64((1 << max(1, int(e - 1).bit_length())) - 1)
+    # sqrt of the sum, not np.hypot (7x slower here; the coefficients are of order one, nothing to overflow)
+    r = np.sqrt(fa * fa + fb * fb)
+    ratio = -fc / np.maximum(r, _EPS)
+    none = (r <= _EPS) | (np.abs(ratio) > 1.0)
+    w = np.arccos(np.minimum(np.maximum(ratio, -1.0), 1.0))
+    d = np.arctan2(fb, fa)
+    d += _SHIFT
+    raw = np.empty((fa.shape[0], 2 * e))
+    hi, lo = raw[:, :e], raw[:, e:]
+    np.add(d, w, out=hi)
+    np.subtract(d, w, out=lo)
+    # d in [-pi, pi] and w in [0, pi]: d + w can only pass pi, d - w only -pi
+    hi -= TWO_PI * (hi > _SHIFT + np.pi)
+    lo += TWO_PI * (lo < _SHIFT - np.pi)
+    np.copyto(hi, _NONE + _SHIFT, where=none)
+    np.copyto(lo, _NONE + _SHIFT, where=none)
+    bits = raw.view(np.int64)
+    bits &= ~mask
+    bits |= np.tile(np.arange(e, dtype=np.int64), 2)
+    raw.sort(axis=1)                     # positive floats sort as their bit patterns: the tags travel along
+    idx = bits & mask
+    bits &= ~mask
+    raw -= _SHIFT
+    return raw, idx
+
+
+def choose_swivel(joints, n: int, preferred=None, table=None):
     """Pick swivel angles for N limbs.
 
     joints     list of (SphericalLimits, M0, Mc, Ms) with M* (N, 3, 3): the limited joints that move with psi
     preferred  (N,) requested swivel angles (rad), or None for the free swivel (middle of the longest feasible run)
+    table      the joints' combined sign table (:func:`joint_table`), when the caller keeps it
     Returns psi (N,) and feasible (N,) bool (False: no angle satisfies every limit; psi is the least-violating one).
     """
     pref = None if preferred is None else wrap(np.broadcast_to(np.asarray(preferred, float), (n,)))
@@ -68,35 +99,51 @@ def choose_swivel(joints, n: int, preferred=None):
     funcs = [lim.functions(m0, mc, ms) for lim, m0, mc, ms in joints]
     fa, fb, fc = (np.concatenate([f[t] for f in funcs], axis=1) for t in range(3))
     e = fa.shape[1]
-    # one table over all joints' sign bits: within limits = every joint within its limits
-    table = np.ones(1, bool)
-    for lim, *_ in joints:
-        table = (lim.sign_table[:, None] & table[None, :]).ravel()
+    if table is None:
+        table = joint_table([jt[0] for jt in joints])
     if e == 0:
         return (np.zeros(n) if pref is None else pref.copy()), np.ones(n, bool)
-    raw = _roots(fa, fb, fc)
-    k = raw.shape[1]
-    order = np.argsort(raw, axis=1)                                # NaN sort last
-    roots = np.take_along_axis(raw, order, 1)
-    flip = np.where(np.isnan(roots), 0, (1 << (np.arange(k) % e))[order])   # which sign each root flips
-    count = np.sum(~np.isnan(roots), axis=1)
-    first = np.where(count > 0, roots[:, 0], -np.pi)
-    starts = np.where(np.isnan(roots), (first + TWO_PI)[:, None], roots)
+    if pref is not None:
+        # fast accept: a requested swivel within every limit is the answer, whatever the arcs are; only the rest
+        # go through the interval machinery
+        good = table[_key_at(fa, fb, fc, pref)]
+        if good.all():
+            return pref.copy(), np.ones(n, bool)
+        if good.any():
+            rest = ~good
+            sub = [(lim, m0[rest], mc[rest], ms[rest]) for lim, m0, mc, ms in joints]
+            psi_r, feas_r = choose_swivel(sub, int(rest.sum()), pref[rest], table)
+            psi, feasible = pref.copy(), np.ones(n, bool)
+            psi[rest], feasible[rest] = psi_r, feas_r
+            return psi, feasible
+    roots, idx = _sorted_roots(fa, fb, fc)
+    k = roots.shape[1]
+    missing = roots > 2.0 * np.pi                                 # the _NONE sentinels, sorted last
+    flip = np.left_shift(1, idx)
+    flip[missing] = 0                                             # which sign each root flips
+    first = np.where(missing[:, 0], -np.pi, roots[:, 0])
+    wrap_end = first + TWO_PI
+    starts = roots
+    starts[missing] = np.broadcast_to(wrap_end[:, None], missing.shape)[missing]
     starts[:, 0] = first
-    ends = np.concatenate([starts[:, 1:], (first + TWO_PI)[:, None]], axis=1)
+    ends = np.empty_like(starts)
+    ends[:, :-1] = starts[:, 1:]
+    ends[:, -1] = wrap_end
     lengths = ends - starts
     # signs on the longest arc (well away from any root), then flipped root by root around the circle
     ref = np.argmax(lengths, axis=1)
     rows = np.arange(n)
-    ref_psi = 0.5 * (starts[rows, ref] + ends[rows, ref])
-    key_ref = _sign_keys(fa, fb, fc, ref_psi[:, None])[:, 0]
-    prefix = np.bitwise_xor.accumulate(np.concatenate([np.zeros((n, 1), flip.dtype), flip[:, 1:]], axis=1), axis=1)
-    keys = prefix ^ (key_ref ^ prefix[rows, ref])[:, None]
+    ref_psi = starts[rows, ref] + 0.5 * lengths[rows, ref]
+    key_ref = _key_at(fa, fb, fc, ref_psi)
+    flip[:, 0] = 0
+    prefix = np.bitwise_xor.accumulate(flip, axis=1)
+    prefix ^= (key_ref ^ prefix[rows, ref])[:, None]
     # arcs shorter than _ARC are rounding between coincident roots (the two limits of a half-turn range give the
     # same function): they neither break nor extend a run
     real = lengths > _ARC
-    feas = table[keys] & real
-    breaker = ~feas & real
+    feas = table[prefix]
+    feas &= real
+    breaker = real & ~feas
     whole = ~breaker.any(axis=1)                                  # every angle is feasible
     # runs of feasible arcs: the run ending at arc t has length c_t - c_(last breaker before t), c the cumulative
     # feasible length; the run that crosses +-pi is the tail after the last breaker joined to the head before
@@ -115,7 +162,7 @@ def choose_swivel(joints, n: int, preferred=None):
         psi = np.where(whole, 0.0, wrap(ends2[rows, best] - 0.5 * best_len))
     else:
         psi = pref.copy()
-        bad = ~whole & feasible & ~table[_sign_keys(fa, fb, fc, pref[:, None])[:, 0]]
+        bad = ~whole & feasible & ~table[_key_at(fa, fb, fc, pref)]
         if bad.any():
             # every (end - run, end) is a feasible interval and together they cover the feasible set
             p = pref[bad][:, None]
@@ -133,10 +180,18 @@ def choose_swivel(joints, n: int, preferred=None):
         # no feasible arc: take the least-violating angle among the arc ends, their midpoints and a coarse ring
         sub = [(lim, m0[stuck], mc[stuck], ms[stuck]) for lim, m0, mc, ms in joints]
         ring = np.broadcast_to(np.linspace(-np.pi, np.pi, 12, endpoint=False), (int(stuck.sum()), 12))
-        cand = np.concatenate([starts[stuck], 0.5 * (starts + ends)[stuck], ring], axis=1)
+        cand = np.concatenate([starts[stuck], (starts + 0.5 * lengths)[stuck], ring], axis=1)
         v = violation(sub, cand)
         psi[stuck] = wrap(cand[np.arange(len(cand)), np.argmin(v, axis=1)])
     return psi, feasible
+
+
+def joint_table(limits):
+    """One sign table over all joints' bits (first joint's bits lowest): within limits = every joint within."""
+    table = np.ones(1, bool)
+    for lim in limits:
+        table = (lim.sign_table[:, None] & table[None, :]).ravel()
+    return table
 
 
 def pinned_swivel(joints, which: int, n: int, preferred=None):
