@@ -19,6 +19,19 @@ D = math.radians
 #: humanoid height the standard centres were measured on (skull vertex), metres
 STANDARD_HEIGHT = 1.7504
 
+
+def _sagittal_bend(hip, knee, ankle) -> float:
+    """Angle (rad) between the thigh (hip -> knee) and the shank (knee -> ankle) in the sagittal (y-z) plane."""
+    a = math.atan2(knee[2] - hip[2], hip[1] - knee[1])
+    b = math.atan2(ankle[2] - knee[2], knee[1] - ankle[1])
+    return a - b
+
+
+#: The standard centres put the knee about 18 deg bent at rest (knee ahead of the hip-ankle line). A knee limit of
+#: 0 would forbid the anatomically straight leg, so walks and stances crouch; the lower knee limit is minus this
+#: rest bend, which lets the knee reach straight (and no further: no hyperextension).
+_KNEE_REST_BEND = _sagittal_bend((0.0961, 0.9124, -0.0001), (0.1040, 0.4867, 0.0308), (0.1101, 0.0656, -0.0736))
+
 # (name, parent, centre, lower xyz, upper xyz, segment) for the midline and the left side.
 _FREE = ((-math.pi, -math.pi, -math.pi), (math.pi, math.pi, math.pi))
 _SPINE = ((D(-30), D(-30), D(-25)), (D(30), D(30), D(25)))
@@ -28,7 +41,7 @@ _LOA1 = [
     ("humanoid_root", None, (0.0, 0.824, 0.0277), *_FREE, "sacrum"),
     ("sacroiliac", "humanoid_root", (0.0, 0.9149, 0.0016), *_SPINE, "pelvis"),
     ("l_hip", "sacroiliac", (0.0961, 0.9124, -0.0001), (D(-120), D(-45), D(-30)), (D(30), D(45), D(50)), "l_thigh"),
-    ("l_knee", "l_hip", (0.1040, 0.4867, 0.0308), (0.0, 0.0, 0.0), (D(150), 0.0, 0.0), "l_calf"),
+    ("l_knee", "l_hip", (0.1040, 0.4867, 0.0308), (-_KNEE_REST_BEND, 0.0, 0.0), (D(150), 0.0, 0.0), "l_calf"),
     ("l_talocrural", "l_knee", (0.1101, 0.0656, -0.0736), (D(-30), D(-20), D(-25)), (D(50), D(20), D(25)), "l_talus"),
     ("l_metatarsophalangeal", "l_talocrural", (0.1086, 0.0001, 0.0368), (D(-60), 0.0, 0.0), (D(30), 0.0, 0.0),
      "l_tarsal_proximal_phalanx"),

@@ -85,3 +85,72 @@ def walk_summary(result, foot_width: float | None = None, min_zmp_margin: float 
             "min_zmp_margin_m": round(float(min_zmp_margin), 5),
             "min_swing_clearance_m": round(swing_clearance(result.clip, states, ground), 5),
             "frames": result.clip.frames, "rate_hz": result.clip.rate}
+
+
+def _sagittal(v, frame):
+    """Angle (F,) rad of vectors ``v`` (F, 3) in the sagittal (y-z) plane of ``frame`` (F, 3, 3): 0 along its
+    forward axis (+z), +pi/2 along its up axis (+y)."""
+    local = np.einsum("fji,fj->fi", frame, v)  # frame^T v
+    return np.arctan2(local[:, 1], local[:, 2])
+
+
+def _wrap(a):
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def clinical_angles(clip: Clip, side: str = "l") -> dict:
+    """Anatomical sagittal angles (F,) rad of one leg, the way gait laboratories report them, from the clip's
+    joint positions and segment frames (so a rest pose that is not anatomically neutral does not shift them):
+
+    hip     flexion (+) / extension (-): the thigh (hip -> knee) from the pelvis frame's downward vertical
+    knee    flexion: the angle between the thigh and the shank (knee -> ankle), 0 = straight
+    ankle   plantarflexion (+) / dorsiflexion (-): the foot (heel -> ball) from 90 deg to the shank
+    Each is measured in the sagittal plane of the proximal segment (pelvis = sacroiliac, thigh, shank)."""
+    sk = clip.skeleton
+    w = clip.world()
+    site = {s.name: s for s in sk.sites}[f"{side}_heel"]
+    i = {n: sk.index(n) for n in ("sacroiliac", f"{side}_hip", f"{side}_knee", f"{side}_talocrural",
+                                  f"{side}_metatarsophalangeal")}
+    p = {n: w[:, j, :3, 3] for n, j in i.items()}
+    r = {n: w[:, j, :3, :3] for n, j in i.items()}
+    heel = p[f"{side}_talocrural"] + np.einsum("fij,j->fi", r[f"{side}_talocrural"], site.offset)
+    thigh = p[f"{side}_knee"] - p[f"{side}_hip"]
+    shank = p[f"{side}_talocrural"] - p[f"{side}_knee"]
+    foot = p[f"{side}_metatarsophalangeal"] - heel
+    r_thigh, r_shank = r[f"{side}_hip"], r[f"{side}_knee"]
+    return {"hip": _wrap(_sagittal(thigh, r["sacroiliac"]) + 0.5 * np.pi),
+            "knee": _wrap(_sagittal(thigh, r_thigh) - _sagittal(shank, r_thigh)),
+            "ankle": _wrap(_sagittal(-shank, r_shank) - _sagittal(foot, r_shank) - 0.5 * np.pi)}
+
+
+def gait_events(result, side: str = "l") -> dict:
+    """The clinical sagittal numbers of one leg's steady strides (rad, one entry per whole stride (S,)), read from
+    :func:`clinical_angles` at the gait events of the walk's step plan:
+
+    hip_contact        hip flexion at heel strike
+    hip_extension      peak hip extension (positive) from mid-stance to the strike
+    hip_toe_off        hip flexion at toe-off (negative: extended)
+    knee_stance        peak knee flexion of the loading response (strike to mid-stance)
+    knee_swing         peak knee flexion in swing
+    ankle_toe_off      ankle plantarflexion at toe-off
+    Strides are swings that travel a whole stride (not the short first and last steps) and are followed by a
+    stance and another swing of the same leg."""
+    clip, plan = result.clip, result.plan
+    leg = 0 if side == "l" else 1
+    a = clinical_angles(clip, side)
+    rate = clip.rate
+    lift, strike, start, end = plan.of_leg(leg)
+    fi = lambda tt: np.clip(np.round(np.asarray(tt) * rate).astype(int), 0, clip.frames - 1)  # noqa: E731
+    out = {k: [] for k in ("hip_contact", "hip_extension", "hip_toe_off", "knee_stance", "knee_swing",
+                           "ankle_toe_off")}
+    full = end - start > 1.99 * plan.timing.step_length_m
+    for i in np.flatnonzero(full[:-1] & full[1:]):
+        l0, s0, l1 = fi(lift[i]), fi(strike[i]), fi(lift[i + 1])
+        mid = (s0 + l1) // 2
+        out["hip_contact"].append(a["hip"][s0])
+        out["knee_swing"].append(a["knee"][l0:s0 + 1].max())
+        out["knee_stance"].append(a["knee"][s0:mid + 1].max())
+        out["hip_extension"].append(-a["hip"][mid:fi(strike[i + 1]) + 1].min())
+        out["hip_toe_off"].append(a["hip"][l1])
+        out["ankle_toe_off"].append(a["ankle"][l1])
+    return {k: np.array(v) for k, v in out.items()}

@@ -49,6 +49,14 @@ class FootGeometry:
     def length(self) -> float:
         return float(self.toe[2] - self.heel[2])
 
+    def rolled_ball(self, toe_pitch) -> np.ndarray:
+        """Ball (metatarsophalangeal joint) positions (N, 3) when the toes pitch ``toe_pitch`` (N,) rad about the
+        toe tip (positive lifts the ball: the push-off onto the toes before lift-off)."""
+        c, s = np.cos(toe_pitch), np.sin(toe_pitch)
+        d = self.ball - self.toe
+        return np.stack([np.full_like(c, self.ball[0]), self.toe[1] + c * d[1] - s * d[2],
+                         self.toe[2] + s * d[1] + c * d[2]], -1)
+
     def ankle_about(self, pivot: np.ndarray, pitch) -> np.ndarray:
         """Ankle (N, 3) when the foot is pitched by ``pitch`` (N,) rad (positive lifts the heel) about a point of
         it that stays where it is at rest (the heel or the ball)."""
@@ -64,9 +72,11 @@ class SwingCurves:
 
     def __init__(self, foot: FootGeometry, start, end, pitch_lift, pitch_strike, apex_height: float,
                  apex_at: float = 0.3, pre_strike_at: float = 0.85, pre_strike_height: float | None = None,
-                 tension: float = 0.0):
+                 tension: float = 0.0, toe_lift=0.0):
         start, end = np.asarray(start, float), np.asarray(end, float)
-        lift = foot.ankle_about(foot.ball, np.asarray(pitch_lift, float))  # (S, 3)
+        pitch_lift = np.asarray(pitch_lift, float)
+        ball = foot.rolled_ball(np.broadcast_to(np.asarray(toe_lift, float), pitch_lift.shape))
+        lift = _ankle_about_each(foot, np.broadcast_to(foot.ball, ball.shape), pitch_lift, ball)  # (S, 3)
         strike = foot.ankle_about(foot.heel, -np.asarray(pitch_strike, float))
         z0 = start + lift[:, 2] - foot.ankle[2]  # the ankle's path distance at lift-off and at strike
         z3 = end + strike[:, 2] - foot.ankle[2]
@@ -111,8 +121,22 @@ def foot_pitch(plan: StepPlan, leg: int, t, lift_pitch, strike_pitch, swing_neut
     return kochanek_bartels(times, vals, t, np.concatenate([[1.0], ten, [1.0]]))
 
 
+def toe_pitch(plan: StepPlan, leg: int, t, toe_lift, share: float = 0.5, relax: float = 0.3):
+    """Toe pitch (F,) rad of one leg: zero until the last ``share`` of heel-off, rising smoothly to ``toe_lift``
+    (S_leg,) at lift-off (the foot rolls onto the toe tips), back to zero over the first ``relax`` of the swing."""
+    lift, strike, _, _ = plan.of_leg(leg)
+    t = np.asarray(t, float)
+    q = np.broadcast_to(np.asarray(toe_lift, float), lift.shape)
+    nxt = np.searchsorted(lift, t, side="left")  # the next lift-off at or after t, and the one before
+    kn, kp = np.minimum(nxt, len(lift) - 1), np.maximum(nxt - 1, 0)
+    rise = np.clip(1.0 + (t - lift[kn]) / max(share * plan.t_heel_off, 1e-9), 0.0, 1.0) * (nxt < len(lift))
+    fall = np.clip(1.0 - (t - lift[kp]) / (relax * (strike[kp] - lift[kp])), 0.0, 1.0) * (nxt > 0)
+    smooth = lambda s: s * s * (3.0 - 2.0 * s)  # noqa: E731
+    return np.maximum(q[kn] * smooth(rise), q[kp] * smooth(fall))
+
+
 def ankle_track(plan: StepPlan, leg: int, phase: LegPhase, foot: FootGeometry, pitch, swings: SwingCurves,
-                ramp: float):
+                ramp: float, toes=None):
     """Per frame (F,): the ankle's path distance, its height, and the foot's anchor distance for the ground frame.
 
     In stance the ankle follows the foot rolling over its heel or ball; in swing, the distance curve traverses
@@ -123,8 +147,10 @@ def ankle_track(plan: StepPlan, leg: int, phase: LegPhase, foot: FootGeometry, p
     height = np.empty(f)
     st = phase.state
     stance = st != SWING
-    pivot = np.where((st == HEEL_ROCKER)[:, None], foot.heel, foot.ball)
-    a = _ankle_about_each(foot, pivot[stance], pitch[stance])
+    rocker = (st == HEEL_ROCKER)[:, None]
+    pivot = np.where(rocker, foot.heel, foot.ball)[stance]
+    moved = None if toes is None else np.where(rocker, foot.heel, foot.rolled_ball(toes))[stance]
+    a = _ankle_about_each(foot, pivot, pitch[stance], moved)
     dist[stance] = phase.anchor[stance] + a[:, 2] - foot.ankle[2]
     height[stance] = a[:, 1]
     sw = st == SWING
@@ -134,11 +160,14 @@ def ankle_track(plan: StepPlan, leg: int, phase: LegPhase, foot: FootGeometry, p
     return dist, height
 
 
-def _ankle_about_each(foot: FootGeometry, pivot, pitch):
+def _ankle_about_each(foot: FootGeometry, pivot, pitch, moved=None):
+    """Ankles (N, 3) of a foot pitched ``pitch`` (N,) about ``pivot`` (N, 3) (a point of it at rest), which has
+    moved to ``moved`` (N, 3) (the ball rolled up onto the toes; default: it stays)."""
     c, s = np.cos(pitch), np.sin(pitch)
     d = foot.ankle - pivot
-    y = pivot[:, 1] + c * d[:, 1] - s * d[:, 2]
-    z = pivot[:, 2] + s * d[:, 1] + c * d[:, 2]
+    base = pivot if moved is None else moved
+    y = base[:, 1] + c * d[:, 1] - s * d[:, 2]
+    z = base[:, 2] + s * d[:, 1] + c * d[:, 2]
     return np.stack([np.full_like(y, foot.ankle[0]), y, z], -1)
 
 

@@ -35,23 +35,35 @@ class Determinants:
     flat_foot: bool = False                     # feet lift and land flat (robots without toe joints)
     pelvic_rotation: float = D(3.5)
     pelvic_tilt: float = D(5.0)
-    stance_knee_flexion: float = D(15.0)
-    heel_strike_knee_flexion: float = D(3.0)    # the least knee bend the pelvis height allows (reach margin)
-    toe_off_plantarflexion: float = D(22.0)     # stance ankle plantar flexion (joint angle) at lift-off
-    toe_off_shank_guess: float = D(40.0)        # first guess of the shank's lean at lift-off (refined by IK)
-    heel_strike_pitch: float = D(12.0)          # toe-up foot angle at heel strike
+    # Knee and ankle angles are anatomical (knee 0 = thigh and shank in line, ankle 0 = foot square to the
+    # shank), not joint angles: the H-Anim rest pose has the knee 18 deg bent and the ankle 14 deg dorsiflexed.
+    # The defaults below were tuned (1.75 m body, 1.2-1.4 m/s) so the clip, read the way a gait laboratory does
+    # (retarget.gait.checks.gait_events), lands inside REFERENCE section 3's ranges: hip 20-30 deg at contact to
+    # ~10 extension, stance knee 15-20, swing knee 60-70, plantarflexion 20-25 at toe-off.
+    stance_knee_flexion: float = D(10.0)        # stance knee at the pelvis crest; the loading response adds ~9
+    stance_knee_at: float = 0.1                 # where in the other leg's swing (share) that crest is keyed: early,
+                                                # so the pelvis rises off the double-support trough at once
+    heel_strike_knee_flexion: float = D(5.5)    # the least knee bend the pelvis height allows (reach margin)
+    toe_off_plantarflexion: float = D(22.0)     # stance ankle plantar flexion (anatomical) at lift-off
+    toe_off_toe_pitch: float = D(45.0)          # the push-off rolls onto the toe tips (toes dorsiflexed this much
+                                                # at lift-off): it lifts the trailing ankle, which lets the pelvis
+                                                # ride higher and the trailing hip extend less
+    toe_off_shank_guess: float = D(40.0)        # first guess of the shank's lean at lift-off (refined)
+    heel_strike_pitch: float = D(25.0)          # toe-up foot angle at heel strike
     lateral_fraction: float = 0.025             # lateral pelvic displacement amplitude / leg length
     lateral_hold: float = 0.45                  # share of the lateral amplitude held at lift-off and strike
     zmp_lateral: float | None = None            # robots: lateral motion from the cart-table model, with the ZMP
                                                 # reference this share of the way to each stance foot's centre
     stand_knee_flexion: float = D(4.0)          # knees at the start and the end, standing
-    pelvis_pitch: float = D(6.0)                # anterior pelvic tilt (the spine above stands upright)
+    pelvis_pitch: float = D(2.0)                # anterior pelvic tilt beyond the rest pose's (the spine above stands
+                                                # upright); it adds to the hip flexion read in the pelvis frame
     trunk_counter_rotation: float = 0.6         # share of the pelvic rotation the spine undoes
-    apex_fraction: float = 0.20                 # swing ankle apex above its rest height / leg length
-    apex_at: float = 0.3                        # where along the swing the apex sits (share of its travel)
-    lead_fraction: float | None = None          # front ankle ahead of the pelvis at heel strike / (step + ds
+    apex_fraction: float = 0.15                 # swing ankle apex above its rest height / leg length
+    apex_at: float = 0.35                       # where along the swing the apex sits (share of its travel)
+    lead_fraction: float | None = 0.46          # front ankle ahead of the pelvis at heel strike / (step + ds
                                                 # travel); None: the lead that lets the pelvis ride highest
-    velocity_ramp: float = 0.35                 # share of a swing each straight ramp of the velocity curve takes
+    velocity_ramp: float = 0.04                 # share of a swing each straight ramp of the velocity curve takes:
+                                                # short, so the foot leaves at the pace the push-off gave it
     arm_swing: float = D(16.0)                  # shoulder flexion/extension amplitude
     elbow_flexion: float = D(18.0)              # mean elbow flexion while walking
     elbow_swing: float = D(8.0)

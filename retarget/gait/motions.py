@@ -94,7 +94,7 @@ def jump(*, height: float = 1.75, skeleton: Skeleton | None = None, jump_height:
     v0 = math.sqrt(2 * G * h)
     t_flight = 2 * v0 / G
     L = w.leg_length
-    y_stand = w.root[1] - (w.reach(LEFT, 0.0) - w.reach(LEFT, math.radians(4)))
+    y_stand = w.root[1] - (w.rest_reach(LEFT) - w.reach(LEFT, math.radians(4)))
     y_low = y_stand - crouch * L
     y_to = y_stand - 0.02 * L  # legs almost straight at take-off and touch-down
     # timeline: stand, crouch, push (rise to take-off), flight, land (absorb), rise back to standing
@@ -153,7 +153,7 @@ def squat(*, height: float = 1.75, skeleton: Skeleton | None = None, depth: floa
     b = _Body(sk)
     w = b.w
     L = w.leg_length
-    y_stand = w.root[1] - (w.reach(LEFT, 0.0) - w.reach(LEFT, math.radians(4)))
+    y_stand = w.root[1] - (w.rest_reach(LEFT) - w.reach(LEFT, math.radians(4)))
     keys_t, keys_v = [0.0], [0.0]
     for k in range(reps):
         start = 0.5 + k * period

@@ -112,7 +112,7 @@ class PelvisCurves:
         fi = lambda tt: np.clip(np.round(np.asarray(tt) * (nf - 1) / t[-1]).astype(int), 0, nf - 1)  # noqa: E731
         if plan.timing.t_ds_s <= 0:
             return self._running_height(plan, t, det, ymax, fi)
-        mid = fi(plan.lift + 0.5 * (plan.strike - plan.lift))
+        mid = fi(plan.lift + det.stance_knee_at * (plan.strike - plan.lift))
         stance_leg = 1 - plan.leg
         y_mid = np.empty(plan.steps)
         for leg in LEGS:
@@ -127,8 +127,7 @@ class PelvisCurves:
         ds_b = fi(np.concatenate([plan.lift[1:], [plan.t_end]]))
         y_ds = np.array([ymax[a:b + 1].min() for a, b in zip(ds_a, ds_b)])  # one per step, not per frame
         stand = min(self.reach(leg, det.stand_knee_flexion) for leg in LEGS)
-        rest_gap = self.root[1] - self.feet[LEFT].ankle[1]  # root above the ankle at rest, legs straight
-        y_stand = self.feet[LEFT].ankle[1] + rest_gap - (self.reach(LEFT, 0.0) - stand)
+        y_stand = self.root[1] - (self.rest_reach(LEFT) - stand)  # the rest pose's root, legs' reach changed
         y_stand = min(y_stand, float(ymax[0]), float(ymax[-1]))
         y_first = float(ymax[:fi(plan.lift[0]) + 1].min())
         if not det.compass_gait:
@@ -156,9 +155,9 @@ class PelvisCurves:
         nxt = np.concatenate([plan.lift[1:], [plan.t_end]])
         flight_mid = 0.5 * (nxt[:-1] + plan.strike[:-1])
         stance_mid = 0.5 * (plan.strike[:-2] + plan.lift[2:])
-        drop = y_c - (self.root[1] - (self.reach(LEFT, 0.0) - self.reach(LEFT, det.stance_knee_flexion)))
+        drop = y_c - (self.root[1] - (self.rest_reach(LEFT) - self.reach(LEFT, det.stance_knee_flexion)))
         drop = max(drop, 0.03 * self.leg_length)
-        stand = self.root[1] - (self.reach(LEFT, 0.0) - self.reach(LEFT, det.stand_knee_flexion))
+        stand = self.root[1] - (self.rest_reach(LEFT) - self.reach(LEFT, det.stand_knee_flexion))
         w = dt.ramp_weights(plan)
         times = np.concatenate([[0.0], plan.lift, plan.strike, flight_mid, stance_mid, [plan.t_end]])
         vals = np.concatenate([[min(stand, y_c)], np.full(2 * plan.steps, y_c), y_c + (apex - y_c) * w[1:],

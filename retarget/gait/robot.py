@@ -15,7 +15,7 @@ Gait defaults come from the profile's ``[walk]`` table::
     step_scale = 0.25          # share of the Froude-scaled human step length
     foot_width = 0.04          # m, sole width for the support polygon
     zmp_margin = 0.01          # m, the least margin the balance search aims for
-    stance_knee_flexion = 0.6  # rad; robots walk crouched
+    stance_knee_flexion = 0.75 # rad, anatomical (0 = straight leg); robots walk crouched
     [walk.determinants]        # any Determinants field, e.g. arm_swing = 0.2
 """
 from __future__ import annotations
@@ -40,12 +40,14 @@ HUMAN_HEIGHT = 1.75
 HUMAN_LEG = float(humanoid(1, HUMAN_HEIGHT).centers[humanoid(1).index("l_hip"), 1])
 
 DEFAULTS = {"human_cadence": 110.0, "step_scale": 0.25, "foot_width": None, "zmp_margin": 0.01,
-            "stance_knee_flexion": math.radians(30.0)}
+            "stance_knee_flexion": math.radians(48.0)}
 #: a robot's feet do not roll and its spine does not counter-rotate; these replace the human defaults
-#: (ZMP walkers keep the pelvis at one height on bent knees: the compass gait's bobbing costs knee speed)
+#: (ZMP walkers keep the pelvis at one height on bent knees: the compass gait's bobbing costs knee speed).
+#: Knee angles are anatomical: 43 deg is the H-Anim rest bend (18 deg) plus 25 deg of servo travel.
 ROBOT_DETERMINANTS = dict(flat_foot=True, compass_gait=False, pelvic_rotation=math.radians(2.0),
-                          pelvic_tilt=math.radians(0.0), heel_strike_knee_flexion=math.radians(25.0),
-                          stand_knee_flexion=math.radians(25.0), trunk_counter_rotation=0.0, apex_fraction=0.08,
+                          pelvic_tilt=math.radians(0.0), heel_strike_knee_flexion=math.radians(43.0),
+                          stand_knee_flexion=math.radians(43.0), stance_knee_at=0.5, trunk_counter_rotation=0.0,
+                          apex_fraction=0.08,
                           apex_at=0.5, arm_swing=math.radians(8.0), elbow_flexion=math.radians(20.0), elbow_swing=0.0,
                           lateral_hold=0.6, lead_fraction=0.5, velocity_ramp=0.4, zmp_lateral=1.0,
                           pelvis_pitch=0.0)
@@ -83,7 +85,11 @@ class RobotGait:
         if profile.kind != "humanoid":
             raise RetargetError(f"profile {profile.name!r} is a {profile.kind}, not a humanoid: it cannot walk")
         joints = {a.joint for a in profile.actuators}
-        self.walker = Walker(profile.skeleton, actuated=joints)
+        # the IK and the pelvis's reach must keep to the servo's travel, not only to the skeleton's knee
+        knees = [(a.lower, a.upper) if a.axis == "x" else (-a.upper, -a.lower) for a in profile.actuators
+                 if a.joint in ("l_knee", "r_knee") and a.axis in ("x", "-x")]
+        knee_limits = (max(k[0] for k in knees), min(k[1] for k in knees)) if knees else None
+        self.walker = Walker(profile.skeleton, actuated=joints, knee_limits=knee_limits)
         self.leg = self.walker.leg_length
         self.ratio = self.leg / HUMAN_LEG
         foot = self.walker.feet[0]

@@ -19,7 +19,7 @@ from rig.rotation import axis_matrix, axis_quat, matrix_to_quat, quat_identity, 
 from ..errors import RetargetError
 from ..ik import Limb
 from . import determinants as dt
-from .curves import FootGeometry, SwingCurves, ankle_track, foot_pitch
+from .curves import FootGeometry, SwingCurves, ankle_track, foot_pitch, toe_pitch
 from .determinants import Determinants
 from .params import GaitTiming, timing as make_timing
 from .path import Path
@@ -47,8 +47,9 @@ class Walker(PelvisCurves):
     """The parts of a walk that depend only on the skeleton: limbs, foot geometry, leg length. Reuse one to
     generate many walks on the same body."""
 
-    def __init__(self, skeleton: Skeleton, actuated=None):
-        """``actuated``: the joints a robot can move (None: all). Keyframed joints outside it stay at rest."""
+    def __init__(self, skeleton: Skeleton, actuated=None, knee_limits=None):
+        """``actuated``: the joints a robot can move (None: all). Keyframed joints outside it stay at rest.
+        ``knee_limits``: (lower, upper) knee joint angles, rad, narrower than the skeleton's (a robot's servo)."""
         for names in LEGS.values():
             for n in names[:4]:
                 if n not in skeleton:
@@ -58,7 +59,11 @@ class Walker(PelvisCurves):
                     raise RetargetError(f"walking needs the foot site {n!r} (heel and toe tip of each foot), which "
                                         f"skeleton {skeleton.name!r} lacks")
         self.skeleton = sk = skeleton
-        self.limbs = {leg: Limb(sk, *LEGS[leg][:3]) for leg in LEGS}
+        self.limbs = {leg: Limb(sk, *LEGS[leg][:3], hinge_limits=self._knee_limits(sk, leg, knee_limits))
+                      for leg in LEGS}
+        # The rest pose need not have straight legs (the H-Anim table bends the knee ~18 deg): the determinants'
+        # knee angles are anatomical (0 = thigh and shank in line), the chain's straight hinge angle is phi.
+        self.knee_straight = {leg: self.limbs[leg].chain.phi for leg in LEGS}
         sites = {s.name: sk.centers[s.joint] + s.offset for s in sk.sites}
         self.ground = float(min(sites[LEGS[leg][k]][1] for leg in LEGS for k in (4, 5)))
         self.feet = {leg: FootGeometry(sk.centers[sk.index(LEGS[leg][2])], sk.centers[sk.index(LEGS[leg][3])],
@@ -76,9 +81,27 @@ class Walker(PelvisCurves):
             ok = n in sk and (self.actuated is None or sk.names[sk.index(n)] in self.actuated)
             self.idx[n] = sk.index(n) if ok else None
 
+    @staticmethod
+    def _knee_limits(sk, leg, knee_limits):
+        j = sk.index(LEGS[leg][1])
+        lo, hi = float(sk.lower[j, 0]), float(sk.upper[j, 0])
+        if knee_limits is not None:
+            lo, hi = max(lo, float(knee_limits[0])), min(hi, float(knee_limits[1]))
+        return lo, hi
+
+    def knee_joint(self, leg: int, flexion):
+        """Knee joint angle(s) (rad) for anatomical flexion(s) (rad, 0 = straight), kept inside the knee's limits."""
+        ch = self.limbs[leg].chain
+        return np.clip(self.knee_straight[leg] + np.asarray(flexion, float), ch.hinge_lower, ch.hinge_upper)
+
     def reach(self, leg: int, knee: float) -> float:
-        """Hip-to-ankle distance (m) with the knee bent ``knee`` rad."""
-        return float(self.limbs[leg].chain.distance(np.array(knee)))
+        """Hip-to-ankle distance (m) with the knee flexed ``knee`` rad anatomically (0 = straight; the knee's
+        limits may not allow that, e.g. a robot's servo)."""
+        return float(self.limbs[leg].chain.distance(self.knee_joint(leg, knee)))
+
+    def rest_reach(self, leg: int) -> float:
+        """Hip-to-ankle distance (m) in the rest pose."""
+        return float(self.limbs[leg].chain.distance(0.0))
 
     # --- the generator --------------------------------------------------------------------------------------
     def walk(self, timing: GaitTiming, duration: float, rate: float = 100.0, det: Determinants | None = None,
@@ -96,9 +119,10 @@ class Walker(PelvisCurves):
         nf = int(round(duration * rate)) + 1
         t = np.arange(nf) / rate
         w_all = dt.ramp_weights(plan)
-        # The plantar-flexion determinant is a joint angle, but the foot's pitch on the ground is that angle plus
-        # the shank's lean, which the IK decides: a first pass solves the lift-off frames only, the second uses
-        # the corrected pitch.
+        # The plantar-flexion determinant is an anatomical angle between foot and shank, but what the curves need
+        # is the foot's pitch on the ground: that angle plus the shank's lean, which the leg's geometry decides. A
+        # first pass places feet and pelvis, reads the shank at the lift-off frames, and the second pass uses the
+        # corrected pitch.
         lift_pitch = {leg: (det.toe_off_plantarflexion + det.toe_off_shank_guess) * w_all[plan.leg == leg]
                       for leg in LEGS}
         lift_frames = {leg: np.clip(np.round(plan.of_leg(leg)[0] * rate).astype(int), 0, nf - 1) for leg in LEGS}
@@ -113,11 +137,30 @@ class Walker(PelvisCurves):
                 break
             for leg in LEGS:
                 k = lift_frames[leg]
-                _, info = self.limbs[leg].solve(feet[leg]["ankle"][k], feet[leg]["rot"][k], base=pel["base"][k],
-                                                reference=self._knee_reference(leg, feet, pel, k))
-                err = det.toe_off_plantarflexion * w_all[plan.leg == leg] - info.angles[:, 2, 0]
+                err = det.toe_off_plantarflexion * w_all[plan.leg == leg] - self._plantarflexion(leg, feet, pel, k)
                 lift_pitch[leg] = np.clip(lift_pitch[leg] + err, 0.0, np.radians(80.0))
         return self._assemble(plan, t, rate, det, path, feet, pel)
+
+    def _plantarflexion(self, leg, feet, pel, k):
+        """Anatomical ankle plantarflexion (N,) rad at frames ``k`` (N,) of the first pass, from the leg's geometry:
+        the knee where the two segments meet on the side of the knee reference (what the IK will pick, without
+        its limits; an IK solve per pass costs more than the whole estimate), then the shank's angle to the foot in
+        the foot's sagittal plane (90 deg is neutral)."""
+        ch = self.limbs[leg].chain
+        hip = pel["root"][k] + np.einsum("fij,j->fi", pel["r_root"][k], self.hip_offset[leg])
+        d = feet[leg]["ankle"][k] - hip
+        dist = np.linalg.norm(d, axis=1)
+        n = d / dist[:, None]
+        dist = np.clip(dist, ch.reach_min, ch.reach_max)
+        ref = self._knee_reference(leg, feet, pel, k) - hip
+        u = ref - np.einsum("fi,fi->f", ref, n)[:, None] * n
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        cos_a = np.clip((ch.l1 ** 2 + dist ** 2 - ch.l2 ** 2) / (2.0 * ch.l1 * dist), -1.0, 1.0)
+        knee = hip + ch.l1 * (cos_a[:, None] * n + np.sqrt(1.0 - cos_a ** 2)[:, None] * u)
+        shank_up = knee - feet[leg]["ankle"][k]
+        rot = feet[leg]["rot"][k]
+        return np.arctan2(np.einsum("fi,fi->f", shank_up, rot[:, :, 1]),
+                          np.einsum("fi,fi->f", shank_up, rot[:, :, 2])) - 0.5 * np.pi
 
     def _knee_reference(self, leg, feet, pel, k=slice(None)):
         """Points (N, 3) the knee should bend towards: ahead of the leg along the foot's heading."""
@@ -134,10 +177,12 @@ class Walker(PelvisCurves):
         if ph is None:
             ph = self._cache[("phase", leg)] = leg_phase(plan, leg, t)
         pitch = foot_pitch(plan, leg, t, lift_pitch, strike_pitch)
+        toe_lift = (0.0 if det.flat_foot else det.toe_off_toe_pitch) * w
+        toes = toe_pitch(plan, leg, t, toe_lift)
         _, _, start, end = plan.of_leg(leg)
         swings = SwingCurves(foot, start, end, lift_pitch, strike_pitch,
-                             det.apex_fraction * self.leg_length * (0.4 + 0.6 * w), det.apex_at)
-        dist, height = ankle_track(plan, leg, ph, foot, pitch, swings, det.velocity_ramp)
+                             det.apex_fraction * self.leg_length * (0.4 + 0.6 * w), det.apex_at, toe_lift=toe_lift)
+        dist, height = ankle_track(plan, leg, ph, foot, pitch, swings, det.velocity_ramp, toes)
         ankle, rot = self._place_foot(path, ph, foot, dist, height, pitch)
         # a swinging foot pitched toe-up just before the strike (or toe-down after lift-off) must not dip into the
         # floor between frames: raise the ankle, smoothly, by any shortfall of its lowest point
@@ -149,8 +194,8 @@ class Walker(PelvisCurves):
             lift = smooth_upper(short, max(1, int(round(0.02 * self.rate))))
             ankle[:, 1] += np.where(sw, lift, 0.0)
             height = height + np.where(sw, lift, 0.0)
-        return {"phase": ph, "pitch": pitch, "distance": dist, "height": height, "ankle": ankle, "rot": rot,
-                "swings": swings}
+        return {"phase": ph, "pitch": pitch, "toes": toes, "distance": dist, "height": height, "ankle": ankle,
+                "rot": rot, "swings": swings}
 
     def _assemble(self, plan, t, rate, det, path, feet, pel):
         sk = self.skeleton
@@ -173,7 +218,8 @@ class Walker(PelvisCurves):
             for k in range(3):
                 rot[:, self.idx[names[k]]] = q[:, k]
             if self.actuated is None or names[3] in self.actuated:
-                rot[:, self.idx[names[3]]] = axis_quat(0, -np.maximum(f["pitch"], 0.0))  # toes stay flat
+                # toes flat on the ground, or pitched onto their tips in the push-off
+                rot[:, self.idx[names[3]]] = axis_quat(0, f["toes"] - np.maximum(f["pitch"], 0.0))
             side = "l" if leg == LEFT else "r"
             curves.update({f"{side}_ankle_distance": f["distance"], f"{side}_ankle_height": f["height"],
                            f"{side}_pitch": f["pitch"], f"{side}_state": f["phase"].state, f"{side}_ankle": f["ankle"]})
@@ -218,19 +264,21 @@ class Walker(PelvisCurves):
         foot = self.feet[leg]
         toe_rel = foot.toe - foot.ball
         ball_rel, heel_rel = foot.ball - foot.ankle, foot.heel - foot.ankle
-        toe_rot = axis_matrix(0, -np.maximum(f["pitch"][sw], 0.0))
+        toe_rot = axis_matrix(0, f["toes"][sw] - np.maximum(f["pitch"][sw], 0.0))
         ay = f["ankle"][sw, 1] - self.ground
         clearance = 0.02 * self.leg_length
         neutral = np.array([1.0, 0.0, 0.0, 0.0])
-        feasible = np.zeros(len(sw))
-        for share in (1 / 3, 2 / 3, 1.0):  # the most neutral blend that keeps the foot clear of the ground
-            r = quat_to_matrix(quat_slerp(qs[:, 2], neutral, bump * share))
-            row = np.einsum("fj,fjk->fk", shank_y, r)  # world height row of the foot
-            ball = ay + row @ ball_rel
-            toe = ball + np.einsum("fk,fkl,l->f", row, toe_rot, toe_rel)
-            heel = ay + row @ heel_rel
-            low = np.minimum(np.minimum(toe, heel), ball)
-            feasible = np.where(low >= clearance, share, feasible)
+        # the most neutral of three blends that keeps the foot clear of the ground (all three in one batch)
+        shares = np.array([1 / 3, 2 / 3, 1.0])
+        n = len(sw)
+        r = quat_to_matrix(quat_slerp(np.tile(qs[:, 2], (3, 1)), neutral, (shares[:, None] * bump).ravel()))
+        row = np.einsum("fj,sfjk->sfk", shank_y, r.reshape(3, n, 3, 3))  # world height row of the foot
+        ball = ay + row @ ball_rel
+        toe = ball + np.einsum("sfk,fk->sf", row, toe_rot @ toe_rel)
+        heel = ay + row @ heel_rel
+        low = np.minimum(np.minimum(toe, heel), ball)  # (3, n)
+        ok = low >= clearance
+        feasible = np.where(ok[2], 1.0, np.where(ok[1], 2 / 3, np.where(ok[0], 1 / 3, 0.0)))
         full = np.zeros(len(q))
         full[sw] = feasible
         # a smooth share that never exceeds the feasible one (erode, then average over the same window)

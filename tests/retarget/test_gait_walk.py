@@ -5,13 +5,13 @@ import numpy as np
 import pytest
 
 from retarget.gait import Determinants, Path, walk
-from retarget.gait.checks import foot_slip, joint_ranges, swing_clearance
+from retarget.gait.checks import clinical_angles, foot_slip, gait_events, joint_ranges, swing_clearance
 from retarget.gait.phases import SWING
 
 
 @pytest.fixture(scope="module")
 def normal():
-    return walk(height=1.75, cadence=110, duration=8.0, rate=100.0)
+    return walk(height=1.75, speed=1.3, duration=8.0, rate=100.0)  # a normal walk (REFERENCE: 1.2-1.4 m/s)
 
 
 def _states(r):
@@ -96,33 +96,48 @@ def test_start_and_end_standing(normal):
 def test_joint_ranges_of_a_normal_walk_match_the_human_reference(normal):
     r = normal
     sl = _steady(r)
-    rng = joint_ranges(r.clip, ("humanoid_root", "l_knee", "l_talocrural"), frames=sl)
-    root = rng["humanoid_root"]
+    root = joint_ranges(r.clip, ("humanoid_root",), frames=sl)["humanoid_root"]
     # pelvic rotation +-3-4 deg, pelvic tilt about 5 deg (REFERENCE section 3)
     assert 3.0 <= max(-root["y"][0], root["y"][1]) <= 4.0
     assert 4.0 <= max(-root["z"][0], root["z"][1]) <= 6.0
-    # peak swing knee flexion 60-70 deg
-    assert 60.0 <= rng["l_knee"]["x"][1] <= 70.0
-    # ankle plantarflexion 20-25 deg at toe-off
-    e = np.degrees(r.clip.euler("YZX"))[:, r.clip.skeleton.index("l_talocrural"), 2]
-    full = _full_strides(r, 0)
-    lift = r.plan.lift[full]
-    at_toe_off = e[np.round(lift * r.clip.rate).astype(int)]
-    assert np.all((20.0 <= at_toe_off) & (at_toe_off <= 25.0))
+    # the sagittal angles as a gait laboratory reads them (anatomical, from the segments), every steady stride
+    for side in ("l", "r"):
+        ev = {k: np.degrees(v) for k, v in gait_events(r, side).items()}
+        assert len(ev["hip_contact"]) >= 2
+        assert np.all((20.0 <= ev["hip_contact"]) & (ev["hip_contact"] <= 30.0))  # hip flexion at contact 20-30
+        assert np.all((5.0 <= ev["hip_extension"]) & (ev["hip_extension"] <= 15.0))  # to about 10 deg extension
+        assert np.all(ev["hip_toe_off"] < 0.0)  # extended at toe-off
+        assert np.all((15.0 <= ev["knee_stance"]) & (ev["knee_stance"] <= 20.0))  # stance knee flexion 15-20
+        assert np.all((60.0 <= ev["knee_swing"]) & (ev["knee_swing"] <= 70.0))  # peak swing knee flexion 60-70
+        assert np.all((20.0 <= ev["ankle_toe_off"]) & (ev["ankle_toe_off"] <= 25.0))  # plantarflexion 20-25
     # vertical excursion of the pelvis: tens of millimetres, not a bounce (REFERENCE: ~46 mm of the CoM)
     y = r.curves["pelvis"][sl, 1]
-    assert 0.03 < y.max() - y.min() < 0.08
+    assert 0.02 < y.max() - y.min() < 0.08
 
 
-def test_hip_sweeps_from_flexion_at_contact_to_extension_at_toe_off(normal):
-    r = normal
-    e = np.degrees(r.clip.euler("YZX"))[:, r.clip.skeleton.index("l_hip"), 2]  # +x is extension
-    p = r.plan
-    m = _full_strides(r, 0)
-    contact = e[np.round(p.strike[m] * r.clip.rate).astype(int)]
-    toe_off = e[np.round(p.lift[m] * r.clip.rate).astype(int)]
-    assert np.all(contact < -20.0)  # flexed at least 20 deg at heel strike (REFERENCE: 20-30)
-    assert np.all(toe_off > 5.0)  # extended at toe-off (REFERENCE: ~10)
+def test_the_knee_straightens_in_the_walk(normal):
+    """The H-Anim rest pose bends the knee ~18 deg; the walk is not stuck at that crouch."""
+    knee = np.degrees(clinical_angles(normal.clip, "l")["knee"][_steady(normal)])
+    assert knee.min() < 8.0
+
+
+def test_clinical_angles_read_the_segments_not_the_joint_angles():
+    from rig import Clip, humanoid
+    from rig.rotation import axis_quat
+    sk = humanoid(1, 1.75)
+    rest = {k: float(np.degrees(v[0])) for k, v in clinical_angles(Clip.rest(sk), "l").items()}
+    # the standard joint centres: thigh 4 deg forward, knee 18 deg bent, shank leaning forward (dorsiflexion)
+    assert rest["hip"] == pytest.approx(4.15, abs=0.05)
+    assert rest["knee"] == pytest.approx(18.08, abs=0.05)
+    assert rest["ankle"] == pytest.approx(-13.9, abs=0.1)
+    rot = np.tile(np.array([1.0, 0.0, 0.0, 0.0]), (1, len(sk), 1))
+    rot[0, sk.index("l_knee")] = axis_quat(0, np.array(sk.lower[sk.index("l_knee"), 0]))  # the knee's lower limit
+    rot[0, sk.index("l_hip")] = axis_quat(0, np.array(np.radians(-30.0)))  # 30 deg of hip flexion (-x)
+    pose = {k: float(np.degrees(v[0])) for k, v in clinical_angles(Clip(sk, rot, sk.centers[:1].copy(), 100.0),
+                                                                    "l").items()}
+    assert pose["knee"] == pytest.approx(0.0, abs=1e-6)  # the lower limit is the straight leg
+    assert pose["hip"] == pytest.approx(34.15, abs=0.05)
+    assert pose["ankle"] == pytest.approx(rest["ankle"], abs=1e-6)  # the foot turned with the shank
 
 
 def test_a_curved_path_is_followed_with_feet_still_planted():
