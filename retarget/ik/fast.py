@@ -2,8 +2,12 @@
 
 numpy spends about a microsecond on every call whatever the array size, and one batched solve makes a few hundred
 calls, so one target through the batch path costs about a millisecond. Here every step is a handful of floats and
-``math`` calls on Python tuples. Targets that need the least-violation search (no feasible swivel) or a clip onto a
+``math`` calls on Python floats. Targets that need the least-violation search (no feasible swivel) or a clip onto a
 limit, and the aim/reference/base options, go through the batch path instead, so results never differ in kind.
+
+The limit functions' coefficients are sums of a few products of the target's frames whose pattern (which matrix
+entries, which weights) is fixed by the limb's limits; :class:`ScalarLimb` writes them out once as Python source
+(:func:`_root_source`, :func:`_end_source`), so a solve evaluates only the entries its limits read, with no loops.
 """
 from __future__ import annotations
 
@@ -38,60 +42,115 @@ class ScalarLimb:
         # the sign table of both joints together: root bits low, end bits high
         self.both_table = [t1[key & ((1 << e1) - 1)] and t2[key >> e1] for key in range(len(t1) * len(t2))]
         self.end_zero = tuple(tuple(float(x) for x in row) for row in limb.end_zero)
+        self.root_coeffs = _compile(_root_source(self.joints[0]["funcs"], self.side))
+        self.end_coeffs = _compile(_end_source(self.joints[1]["funcs"], self.side))
+        self.limits = [jt["limits"] for jt in self.joints]
+        # position only: the end's rotation is the same for every target
+        self.end_zero_angles = _angles(self.end_zero, self.limits[1])
+        self.end_zero_quat = _quat(self.end_zero)
 
     @staticmethod
     def _joint(lim):
         funcs = [([(int(r), int(c), float(w)) for r, c, w in terms], float(const)) for terms, const in lim._functions()]
         table = [bool(x) for x in lim.sign_table] if funcs else [True]
         i, j, k = lim.ijk
-        return dict(funcs=funcs, table=table, ijk=(i, j, k), s=lim.s,
-                    lower=tuple(float(x) for x in lim.lower),
-                    span=tuple(float(x) for x in lim.span), free=tuple(bool(x) for x in lim.free),
-                    unlimited=lim.unlimited)
+        limits = (i, j, k, float(lim.s), tuple(float(x) for x in lim.lower), tuple(float(x) for x in lim.span),
+                  tuple(bool(x) for x in lim.free), bool(lim.unlimited))
+        return dict(funcs=funcs, table=table, limits=limits)
+
+
+def _compile(src):
+    scope = {}
+    exec(compile(src, "<retarget.ik.fast limit functions>", "exec"), scope)  # noqa: S102 - our own generated source
+    return scope["coeffs"]
+
+
+def _root_source(funcs, side):
+    """Source of ``coeffs(n, a0, b0, c0, u, w)`` (18 floats) -> [(f0, fc, fs)]: the root's limit functions of
+    R1(psi) = A + cos B + sin C with A = n a0^T, B = u b0^T + w c0^T, C = side (w b0^T - u c0^T)."""
+    body, out = [], []
+    used = sorted({(r, c) for terms, _ in funcs for r, c, _ in terms})
+    for r, c in used:
+        body += [f"    A{r}{c} = n{r} * a{c}", f"    B{r}{c} = u{r} * b{c} + w{r} * c{c}",
+                 f"    C{r}{c} = {side!r} * (w{r} * b{c} - u{r} * c{c})"]
+    for terms, const in funcs:
+        parts = [" + ".join(f"{w!r} * {m}{r}{c}" for r, c, w in terms) for m in "ABC"]
+        out.append(f"({parts[0]} + {const!r}, {parts[1]}, {parts[2]})")
+    return ("def coeffs(n0, n1, n2, a0, a1, a2, b0, b1, b2, c0, c1, c2, u0, u1, u2, w0, w1, w2):\n"
+            + "\n".join(body + [f"    return [{', '.join(out)}]"]) + "\n")
+
+
+def _end_source(funcs, side):
+    """Source of ``coeffs(n, a0, b0, c0, u, w, ct, st, G)`` (29 floats, G row by row) -> [(f0, fc, fs)]: the end's
+    limit functions of R2(psi) = (R1(psi) R_x(theta))^T G = EA + cos EB + sin EC, where with ra = R_x^T a0 (and rb,
+    rc alike) and gn = G^T n (gu, gw alike): EA = ra gn^T, EB = rb gu^T + rc gw^T, EC = side (rb gw^T - rc gu^T)."""
+    used = sorted({(r, c) for terms, _ in funcs for r, c, _ in terms})
+    rows, cols = sorted({r for r, _ in used}), sorted({c for _, c in used})
+    body, out = [], []
+    rot = {0: "{x}0", 1: "ct * {x}1 + st * {x}2", 2: "ct * {x}2 - st * {x}1"}   # R_x(theta)^T x, entry r
+    for r in rows:
+        for x, name in (("a", "ra"), ("b", "rb"), ("c", "rc")):
+            body.append(f"    {name}{r} = " + rot[r].format(x=x))
+    for c in cols:
+        for x, name in (("n", "gn"), ("u", "gu"), ("w", "gw")):
+            body.append(f"    {name}{c} = g0{c} * {x}0 + g1{c} * {x}1 + g2{c} * {x}2")
+    for r, c in used:
+        body += [f"    A{r}{c} = ra{r} * gn{c}", f"    B{r}{c} = rb{r} * gu{c} + rc{r} * gw{c}",
+                 f"    C{r}{c} = {side!r} * (rb{r} * gw{c} - rc{r} * gu{c})"]
+    for terms, const in funcs:
+        parts = [" + ".join(f"{w!r} * {m}{r}{c}" for r, c, w in terms) for m in "ABC"]
+        out.append(f"({parts[0]} + {const!r}, {parts[1]}, {parts[2]})")
+    return ("def coeffs(n0, n1, n2, a0, a1, a2, b0, b1, b2, c0, c1, c2, u0, u1, u2, w0, w1, w2, ct, st, "
+            "g00, g01, g02, g10, g11, g12, g20, g21, g22):\n"
+            + "\n".join(body + [f"    return [{', '.join(out)}]"]) + "\n")
 
 
 def is_rotation(m, tol: float = 1e-6) -> bool:
     """A finite, orthonormal, right-handed 3x3 (nested lists): the check the batch path makes, in scalar math."""
     (a0, a1, a2), (b0, b1, b2), (c0, c1, c2) = m
-    cols = ((a0, b0, c0), (a1, b1, c1), (a2, b2, c2))
-    for i in range(3):
-        for j in range(i, 3):
-            d = cols[i][0] * cols[j][0] + cols[i][1] * cols[j][1] + cols[i][2] * cols[j][2] - (i == j)
-            if not abs(d) <= tol:  # also False for NaN
-                return False
-    det = a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0)
-    return det > 0
+    # columns' dot products against the identity; ``not x <= tol`` is also True for NaN
+    for d in (a0 * a0 + b0 * b0 + c0 * c0 - 1.0, a0 * a1 + b0 * b1 + c0 * c1, a0 * a2 + b0 * b2 + c0 * c2,
+              a1 * a1 + b1 * b1 + c1 * c1 - 1.0, a1 * a2 + b1 * b2 + c1 * c2, a2 * a2 + b2 * b2 + c2 * c2 - 1.0):
+        if not abs(d) <= tol:
+            return False
+    return a0 * (b1 * c2 - b2 * c1) - a1 * (b0 * c2 - b2 * c0) + a2 * (b0 * c1 - b1 * c0) > 0
 
 
-def _angles(m, jt):
+def _angles(m, limits):
     """Euler angles within limits (either family) of a 3x3 tuple matrix, or None when neither family is."""
-    i, j, k = jt["ijk"]
-    s = jt["s"]
+    i, j, k, s, lo, span, free, unlimited = limits
     sb = s * m[i][k]
-    sb = 1.0 if sb > 1.0 else -1.0 if sb < -1.0 else sb
-    b = math.asin(sb)
+    b = math.asin(1.0 if sb > 1.0 else -1.0 if sb < -1.0 else sb)
     a = math.atan2(-s * m[j][k], m[k][k])
     c = math.atan2(-s * m[i][j], m[i][i])
-    if jt["unlimited"]:
+    if unlimited:
         return (a, b, c)
-    lo, span, free = jt["lower"], jt["span"], jt["free"]
-    pi = math.pi
-    twin = (a + pi if a < 0 else a - pi, (pi - b) if b >= 0 else (-pi - b), c + pi if c < 0 else c - pi)
-    for fam in ((a, b, c), twin):
-        out = []
-        for t in (0, 1, 2):
-            x = fam[t]
-            if free[t]:
-                out.append(x)
-                continue
-            r = (x - lo[t]) % TWO_PI
-            if r > span[t]:
-                break
-            # report angles the way the batch path does: within [lower, lower + 2pi)
-            out.append(lo[t] + r)
-        else:
-            return tuple(out)
-    return None
+    out = _within(a, b, c, lo, span, free)
+    if out is None:
+        pi = math.pi
+        out = _within(a + pi if a < 0 else a - pi, (pi - b) if b >= 0 else (-pi - b), c + pi if c < 0 else c - pi,
+                      lo, span, free)
+    return out
+
+
+def _within(a, b, c, lo, span, free):
+    """One family's angles reported the way the batch path does (within [lower, lower + 2pi)), or None."""
+    if not free[0]:
+        r = (a - lo[0]) % TWO_PI
+        if r > span[0]:
+            return None
+        a = lo[0] + r
+    if not free[1]:
+        r = (b - lo[1]) % TWO_PI
+        if r > span[1]:
+            return None
+        b = lo[1] + r
+    if not free[2]:
+        r = (c - lo[2]) % TWO_PI
+        if r > span[2]:
+            return None
+        c = lo[2] + r
+    return (a, b, c)
 
 
 def _quat(m):
@@ -119,16 +178,6 @@ def _quat(m):
     return (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
 
 
-def _ptg(x, ct, st, g):
-    """(X R_x(theta))^T G for row-tuple matrices X, G: entry (r, c) = column r of X R_x dotted with column c of G."""
-    (x00, x01, x02), (x10, x11, x12), (x20, x21, x22) = x
-    (g00, g01, g02), (g10, g11, g12), (g20, g21, g22) = g
-    cols = ((x00, x10, x20), (ct * x01 + st * x02, ct * x11 + st * x12, ct * x21 + st * x22),
-            (ct * x02 - st * x01, ct * x12 - st * x11, ct * x22 - st * x21))
-    return [(p0 * g00 + p1 * g10 + p2 * g20, p0 * g01 + p1 * g11 + p2 * g21, p0 * g02 + p1 * g12 + p2 * g22)
-            for p0, p1, p2 in cols]
-
-
 def _key(funcs, psi):
     c, s = math.cos(psi), math.sin(psi)
     key, bit = 0, 1
@@ -142,12 +191,13 @@ def _key(funcs, psi):
 def solve_one(sl: ScalarLimb, g, goal, swivel):
     """One target (3,) and optional goal rotation (3, 3) (base frame) -> (q (3, 4), info tuple), or None when
     the target needs the batch path (no feasible swivel, or an angle to clip onto a limit)."""
+    sqrt = math.sqrt
     gx, gy, gz = float(g[0]), float(g[1]), float(g[2])
-    dist = math.sqrt(gx * gx + gy * gy + gz * gz)
+    dist = sqrt(gx * gx + gy * gy + gz * gz)
     if dist > _EPS:
-        n = (gx / dist, gy / dist, gz / dist)
+        n0, n1, n2 = gx / dist, gy / dist, gz / dist
     else:
-        n = sl.rest_dir
+        n0, n1, n2 = sl.rest_dir
     dc = sl.rmin if dist < sl.rmin else sl.rmax if dist > sl.rmax else dist
     # hinge
     if sl.rho < _EPS:
@@ -158,138 +208,118 @@ def solve_one(sl: ScalarLimb, g, goal, swivel):
         if sl.hspan >= TWO_PI:
             theta = (sl.phi + w + math.pi) % TWO_PI - math.pi
         else:
-            best = None
-            for cand in (sl.phi + w, sl.phi - w):
-                r = (cand - sl.hlo) % TWO_PI
-                o = 0.0 if r <= sl.hspan else min(r - sl.hspan, TWO_PI - r)
-                if best is None or o < best[0]:
-                    best = (o, r)
-            r = best[1]
-            if r > sl.hspan:
-                r = sl.hspan if r - sl.hspan < TWO_PI - r else 0.0
-            theta = sl.hlo + r
+            hlo, hspan = sl.hlo, sl.hspan
+            r1 = (sl.phi + w - hlo) % TWO_PI
+            r2 = (sl.phi - w - hlo) % TWO_PI
+            o1 = 0.0 if r1 <= hspan else min(r1 - hspan, TWO_PI - r1)
+            o2 = 0.0 if r2 <= hspan else min(r2 - hspan, TWO_PI - r2)
+            r = r2 if o2 < o1 else r1
+            if r > hspan:
+                r = hspan if r - hspan < TWO_PI - r else 0.0
+            theta = hlo + r
     ct, st = math.cos(theta), math.sin(theta)
-    d1, d2 = sl.d1, sl.d2
-    p0 = (d1[0] + d2[0], d1[1] + ct * d2[1] - st * d2[2], d1[2] + st * d2[1] + ct * d2[2])
-    pn = math.sqrt(p0[0] * p0[0] + p0[1] * p0[1] + p0[2] * p0[2])
-    a0 = (p0[0] / pn, p0[1] / pn, p0[2] / pn)
-    k = a0[0] * d1[0] + a0[1] * d1[1] + a0[2] * d1[2]
-    b0 = (d1[0] - k * a0[0], d1[1] - k * a0[1], d1[2] - k * a0[2])
-    bn = math.sqrt(b0[0] * b0[0] + b0[1] * b0[1] + b0[2] * b0[2])
+    (d10, d11, d12), (d20, d21, d22) = sl.d1, sl.d2
+    p0, p1, p2 = d10 + d20, d11 + ct * d21 - st * d22, d12 + st * d21 + ct * d22
+    pn = sqrt(p0 * p0 + p1 * p1 + p2 * p2)
+    a0, a1, a2 = p0 / pn, p1 / pn, p2 / pn
+    k = a0 * d10 + a1 * d11 + a2 * d12
+    b0, b1, b2 = d10 - k * a0, d11 - k * a1, d12 - k * a2
+    bn = sqrt(b0 * b0 + b1 * b1 + b2 * b2)
     if bn > _EPS:
-        b0 = (b0[0] / bn, b0[1] / bn, b0[2] / bn)
+        b0, b1, b2 = b0 / bn, b1 / bn, b2 / bn
     else:  # straight limb: the side the hinge bends to, e_x x a0
-        b0 = (0.0, -a0[2] * sl.bend, a0[1] * sl.bend)
-        bn = math.sqrt(b0[1] * b0[1] + b0[2] * b0[2])
-        b0 = (0.0, b0[1] / bn, b0[2] / bn)
-    c0 = (a0[1] * b0[2] - a0[2] * b0[1], a0[2] * b0[0] - a0[0] * b0[2], a0[0] * b0[1] - a0[1] * b0[0])
-    u = None
-    for ax in (sl.p, sl.f):
-        k = n[0] * ax[0] + n[1] * ax[1] + n[2] * ax[2]
-        uu = (ax[0] - k * n[0], ax[1] - k * n[1], ax[2] - k * n[2])
-        un = math.sqrt(uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2])
+        b1, b2 = -a2 * sl.bend, a1 * sl.bend
+        bn = sqrt(b1 * b1 + b2 * b2)
+        b0, b1, b2 = 0.0, b1 / bn, b2 / bn
+    c0, c1, c2 = a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0
+    for x0, x1, x2 in (sl.p, sl.f):
+        k = n0 * x0 + n1 * x1 + n2 * x2
+        u0, u1, u2 = x0 - k * n0, x1 - k * n1, x2 - k * n2
+        un = sqrt(u0 * u0 + u1 * u1 + u2 * u2)
         if un > _EPS:
-            u = (uu[0] / un, uu[1] / un, uu[2] / un)
+            u0, u1, u2 = u0 / un, u1 / un, u2 / un
             break
-    wv = (n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0])
-    # R0 = [n u w] [a0 b0 c0]^T, written out: numpy-free and loop-free is what makes this path fast
-    n0, n1, n2 = n
-    u0, u1, u2 = u
-    w0, w1, w2 = wv
-    a00, a01, a02 = a0
-    b00, b01, b02 = b0
-    c00, c01, c02 = c0
-    r0 = ((n0 * a00 + u0 * b00 + w0 * c00, n0 * a01 + u0 * b01 + w0 * c01, n0 * a02 + u0 * b02 + w0 * c02),
-          (n1 * a00 + u1 * b00 + w1 * c00, n1 * a01 + u1 * b01 + w1 * c01, n1 * a02 + u1 * b02 + w1 * c02),
-          (n2 * a00 + u2 * b00 + w2 * c00, n2 * a01 + u2 * b01 + w2 * c01, n2 * a02 + u2 * b02 + w2 * c02))
-    x0, x1, x2 = r0
-    # n^T R0 = a0 (R0 maps a0 onto n), and side * [n]x R0: the sin(psi) part of R1(psi)
-    nr = a0
-    s = sl.side
-    C = ((s * (n1 * x2[0] - n2 * x1[0]), s * (n1 * x2[1] - n2 * x1[1]), s * (n1 * x2[2] - n2 * x1[2])),
-         (s * (n2 * x0[0] - n0 * x2[0]), s * (n2 * x0[1] - n0 * x2[1]), s * (n2 * x0[2] - n0 * x2[2])),
-         (s * (n0 * x1[0] - n1 * x0[0]), s * (n0 * x1[1] - n1 * x0[1]), s * (n0 * x1[2] - n1 * x0[2])))
-    if goal is not None:
-        # the end's rotation R2(psi) = (R1(psi) Rh)^T G = (1 - cos) EA + cos ER + sin EC, with
-        # EA = (n a0^T Rh)^T G (rank one), ER = (R0 Rh)^T G, EC = (C Rh)^T G
-        ha = (a00, ct * a01 + st * a02, ct * a02 - st * a01)
-        gn = [n0 * goal[0][c] + n1 * goal[1][c] + n2 * goal[2][c] for c in range(3)]
-        EA = [(h * gn[0], h * gn[1], h * gn[2]) for h in ha]
-        ER = _ptg(r0, ct, st, goal)
-        EC = _ptg(C, ct, st, goal)
-
-    root, end = sl.joints
-    funcs = []
-    # the root's limit functions, from the entries they read: A = n n^T R0, B = R0 - A
-    for terms, const in root["funcs"]:
-        f0 = fc = fs = 0.0
-        for r, c, w in terms:
-            a = n[r] * nr[c]
-            f0 += w * a
-            fc += w * (r0[r][c] - a)
-            fs += w * C[r][c]
-        funcs.append((f0 + const, fc, fs))
-    table = root["table"]
-    if goal is not None:
-        for terms, const in end["funcs"]:
-            f0 = fc = fs = 0.0
-            for r, c, w in terms:
-                a = EA[r][c]
-                f0 += w * a
-                fc += w * (ER[r][c] - a)
-                fs += w * EC[r][c]
-            funcs.append((f0 + const, fc, fs))
+    w0, w1, w2 = n1 * u2 - n2 * u1, n2 * u0 - n0 * u2, n0 * u1 - n1 * u0
+    frames = (n0, n1, n2, a0, a1, a2, b0, b1, b2, c0, c1, c2, u0, u1, u2, w0, w1, w2)
+    funcs = sl.root_coeffs(*frames)
+    if goal is None:
+        table = sl.joints[0]["table"]
+    else:
+        (g00, g01, g02), (g10, g11, g12), (g20, g21, g22) = goal
+        funcs += sl.end_coeffs(*frames, ct, st, g00, g01, g02, g10, g11, g12, g20, g21, g22)
         table = sl.both_table
     psi = _pick(funcs, table, swivel)
     if psi is None:
         return None
+    # R1(psi) = n a0^T + U b0^T + W c0^T, (U, W) = (u, w) turned by psi about side * n
     cp, sp = math.cos(psi), math.sin(psi)
-    k0, k1, k2 = (1.0 - cp) * n0, (1.0 - cp) * n1, (1.0 - cp) * n2
-    c0_, c1_, c2_ = C
-    R1 = ((k0 * a00 + cp * x0[0] + sp * c0_[0], k0 * a01 + cp * x0[1] + sp * c0_[1],
-           k0 * a02 + cp * x0[2] + sp * c0_[2]),
-          (k1 * a00 + cp * x1[0] + sp * c1_[0], k1 * a01 + cp * x1[1] + sp * c1_[1],
-           k1 * a02 + cp * x1[2] + sp * c1_[2]),
-          (k2 * a00 + cp * x2[0] + sp * c2_[0], k2 * a01 + cp * x2[1] + sp * c2_[1],
-           k2 * a02 + cp * x2[2] + sp * c2_[2]))
-    if goal is not None:
-        k = 1.0 - cp
-        R2 = [(k * ea[0] + cp * er[0] + sp * ec[0], k * ea[1] + cp * er[1] + sp * ec[1],
-               k * ea[2] + cp * er[2] + sp * ec[2]) for ea, er, ec in zip(EA, ER, EC)]
-    else:
-        R2 = sl.end_zero
-    ang1 = _angles(R1, root)
-    ang2 = _angles(R2, end)
-    if ang1 is None or ang2 is None:
+    ss = sl.side * sp
+    U0, U1, U2 = cp * u0 + ss * w0, cp * u1 + ss * w1, cp * u2 + ss * w2
+    W0, W1, W2 = cp * w0 - ss * u0, cp * w1 - ss * u1, cp * w2 - ss * u2
+    R1 = ((n0 * a0 + U0 * b0 + W0 * c0, n0 * a1 + U0 * b1 + W0 * c1, n0 * a2 + U0 * b2 + W0 * c2),
+          (n1 * a0 + U1 * b0 + W1 * c0, n1 * a1 + U1 * b1 + W1 * c1, n1 * a2 + U1 * b2 + W1 * c2),
+          (n2 * a0 + U2 * b0 + W2 * c0, n2 * a1 + U2 * b1 + W2 * c1, n2 * a2 + U2 * b2 + W2 * c2))
+    ang1 = _angles(R1, sl.limits[0])
+    if ang1 is None:
         return None
-    q = (_quat(R1), (math.cos(0.5 * theta), math.sin(0.5 * theta), 0.0, 0.0), _quat(R2))
-    ex = R1[0][0] * p0[0] + R1[0][1] * p0[1] + R1[0][2] * p0[2] - gx
-    ey = R1[1][0] * p0[0] + R1[1][1] * p0[1] + R1[1][2] * p0[2] - gy
-    ez = R1[2][0] * p0[0] + R1[2][1] * p0[1] + R1[2][2] * p0[2] - gz
     ori = 0.0
-    if goal is not None:
-        # end rotation R1 Rh R2 against the goal: the angle of goal^T (R1 Rh) R2
-        P = [(R1[i][0], ct * R1[i][1] + st * R1[i][2], ct * R1[i][2] - st * R1[i][1]) for i in range(3)]
-        M = [(p[0] * R2[0][0] + p[1] * R2[1][0] + p[2] * R2[2][0], p[0] * R2[0][1] + p[1] * R2[1][1] + p[2] * R2[2][1],
-              p[0] * R2[0][2] + p[1] * R2[1][2] + p[2] * R2[2][2]) for p in P]
-        g0, g1, g2 = goal
-
-        def rel(i, j):
-            return g0[i] * M[0][j] + g1[i] * M[1][j] + g2[i] * M[2][j]
-        sx, sy, sz = rel(2, 1) - rel(1, 2), rel(0, 2) - rel(2, 0), rel(1, 0) - rel(0, 1)
-        ori = math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), rel(0, 0) + rel(1, 1) + rel(2, 2) - 1.0)
+    if goal is None:
+        ang2, q2 = sl.end_zero_angles, sl.end_zero_quat
+        if ang2 is None:
+            return None
+    else:
+        # R2 = (R1 Rh)^T G = ra gn^T + rb gU^T + rc gW^T (r* = Rh^T of the rest frame, g* = G^T of the target's)
+        ra0, ra1, ra2 = a0, ct * a1 + st * a2, ct * a2 - st * a1
+        rb0, rb1, rb2 = b0, ct * b1 + st * b2, ct * b2 - st * b1
+        rc0, rc1, rc2 = c0, ct * c1 + st * c2, ct * c2 - st * c1
+        gn0, gn1, gn2 = g00 * n0 + g10 * n1 + g20 * n2, g01 * n0 + g11 * n1 + g21 * n2, g02 * n0 + g12 * n1 + g22 * n2
+        gU0, gU1, gU2 = g00 * U0 + g10 * U1 + g20 * U2, g01 * U0 + g11 * U1 + g21 * U2, g02 * U0 + g12 * U1 + g22 * U2
+        gW0, gW1, gW2 = g00 * W0 + g10 * W1 + g20 * W2, g01 * W0 + g11 * W1 + g21 * W2, g02 * W0 + g12 * W1 + g22 * W2
+        R2 = ((ra0 * gn0 + rb0 * gU0 + rc0 * gW0, ra0 * gn1 + rb0 * gU1 + rc0 * gW1, ra0 * gn2 + rb0 * gU2 + rc0 * gW2),
+              (ra1 * gn0 + rb1 * gU0 + rc1 * gW0, ra1 * gn1 + rb1 * gU1 + rc1 * gW1, ra1 * gn2 + rb1 * gU2 + rc1 * gW2),
+              (ra2 * gn0 + rb2 * gU0 + rc2 * gW0, ra2 * gn1 + rb2 * gU1 + rc2 * gW1, ra2 * gn2 + rb2 * gU2 + rc2 * gW2))
+        ang2 = _angles(R2, sl.limits[1])
+        if ang2 is None:
+            return None
+        q2 = _quat(R2)
+        # the solved end rotation R1 Rh R2 against the goal: the angle of G^T (R1 Rh) R2, from the products as
+        # computed (not assumed), so rounding shows up as it does in the batch path
+        (x00, x01, x02), (x10, x11, x12), (x20, x21, x22) = R1
+        (y00, y01, y02), (y10, y11, y12), (y20, y21, y22) = R2
+        P = ((x00, ct * x01 + st * x02, ct * x02 - st * x01), (x10, ct * x11 + st * x12, ct * x12 - st * x11),
+             (x20, ct * x21 + st * x22, ct * x22 - st * x21))
+        (m00, m01, m02), (m10, m11, m12), (m20, m21, m22) = (
+            (p0_ * y00 + p1_ * y10 + p2_ * y20, p0_ * y01 + p1_ * y11 + p2_ * y21, p0_ * y02 + p1_ * y12 + p2_ * y22)
+            for p0_, p1_, p2_ in P)
+        sx = (g02 * m01 + g12 * m11 + g22 * m21) - (g01 * m02 + g11 * m12 + g21 * m22)
+        sy = (g00 * m02 + g10 * m12 + g20 * m22) - (g02 * m00 + g12 * m10 + g22 * m20)
+        sz = (g01 * m00 + g11 * m10 + g21 * m20) - (g00 * m01 + g10 * m11 + g20 * m21)
+        tr = (g00 * m00 + g10 * m10 + g20 * m20) + (g01 * m01 + g11 * m11 + g21 * m21) + \
+            (g02 * m02 + g12 * m12 + g22 * m22)
+        ori = math.atan2(sqrt(sx * sx + sy * sy + sz * sz), tr - 1.0)
+    (x00, x01, x02), (x10, x11, x12), (x20, x21, x22) = R1
+    ex = x00 * p0 + x01 * p1 + x02 * p2 - gx
+    ey = x10 * p0 + x11 * p1 + x12 * p2 - gy
+    ez = x20 * p0 + x21 * p1 + x22 * p2 - gz
+    q = (_quat(R1), (math.cos(0.5 * theta), math.sin(0.5 * theta), 0.0, 0.0), q2)
     reached = sl.rmin - 1e-12 <= dist <= sl.rmax + 1e-12
     angles = (ang1, (theta, 0.0, 0.0), ang2)
-    return q, (reached, abs(dist - dc), True, psi, angles, math.sqrt(ex * ex + ey * ey + ez * ez), ori)
+    return q, (reached, abs(dist - dc), True, psi, angles, sqrt(ex * ex + ey * ey + ez * ez), ori)
 
 
 def _pick(funcs, table, swivel):
     """The swivel rule of :func:`.swivel.choose_swivel` for one target; None when nothing is feasible."""
+    pi = math.pi
+    req = None
+    if swivel is not None:
+        req = (float(swivel) + pi) % TWO_PI - pi
+        if table[_key(funcs, req)]:
+            return req   # within every limit: the answer whatever the arcs are
     roots = []
     bit = 1
-    hypot, atan2, acos, pi = math.hypot, math.atan2, math.acos, math.pi
+    sqrt, atan2, acos = math.sqrt, math.atan2, math.acos
     for f0, fc, fs in funcs:
-        r = hypot(fc, fs)
+        r = sqrt(fc * fc + fs * fs)
         if r > 1e-14 and -r <= f0 <= r:
             d = atan2(fs, fc)
             w = acos(-f0 / r)
@@ -299,54 +329,53 @@ def _pick(funcs, table, swivel):
             x = d - w
             roots.append((x + TWO_PI if x < -pi else x, bit))
         bit <<= 1
-    if swivel is not None:
-        req = (float(swivel) + math.pi) % TWO_PI - math.pi
-        if table[_key(funcs, req)]:
-            return req
     if not roots:
         return (0.0 if swivel is None else req) if table[_key(funcs, 0.0)] else None
     roots.sort()
-    m = len(roots)
-    starts = [r[0] for r in roots]
-    lengths = [b - a for a, b in zip(starts, starts[1:])]
-    lengths.append(starts[0] + TWO_PI - starts[-1])
+    angs, bits = zip(*roots)
+    # arc t runs from root t to root t + 1 (the last one round to the first); the signs are read once, in the
+    # middle of the longest arc, and flipped root by root from there
+    lengths = [y - x for x, y in zip(angs, angs[1:])]
+    lengths.append(angs[0] + TWO_PI - angs[-1])
     ref = lengths.index(max(lengths))
-    key_ref = _key(funcs, starts[ref] + 0.5 * lengths[ref])
-    prefix, acc = [0], 0
-    for r in roots[1:]:
-        acc ^= r[1]
-        prefix.append(acc)
-    base = key_ref ^ prefix[ref]
-    # arcs below _ARC (coincident roots, e.g. the two limits of a half-turn range) neither break nor extend a run
-    feas = [table[p ^ base] if ln > _ARC else None for p, ln in zip(prefix, lengths)]
-    if False not in feas:
-        return 0.0 if swivel is None else req
-    # runs of feasible arcs around the circle, starting after an infeasible one
-    k = feas.index(False) + 1
-    runs, cur_start, cur_len = [], None, 0.0
-    for f, st, ln in zip(feas[k:] + feas[:k], starts[k:] + starts[:k], lengths[k:] + lengths[:k]):
-        if f is None:
+    key = _key(funcs, angs[ref] + 0.5 * lengths[ref]) ^ bits[ref]
+    # one sweep round the circle from the reference arc; arcs below _ARC (coincident roots, e.g. the two limits of
+    # a half-turn range) neither break nor extend a run. A run still open at the end joins the one the sweep
+    # started in, when nothing broke it before that.
+    runs, cur, first_open, broke = [], None, None, False
+    for bit, start, ln in zip(bits[ref:] + bits[:ref], angs[ref:] + angs[:ref], lengths[ref:] + lengths[:ref]):
+        key ^= bit
+        if ln <= _ARC:
             continue
-        if f:
-            if cur_start is None:
-                cur_start, cur_len = st, 0.0
-            cur_len += ln
-        elif cur_start is not None:
-            runs.append((cur_start, cur_len))
-            cur_start = None
-    if cur_start is not None:
-        runs.append((cur_start, cur_len))
+        if table[key]:
+            if cur is None:
+                cur = [start, 0.0]
+                if first_open is None and not broke:
+                    first_open = cur
+            cur[1] += ln
+        else:
+            broke = True
+            if cur is not None:
+                runs.append(cur)
+                cur = None
+    if not broke:
+        return 0.0 if swivel is None else req
+    if cur is not None:
+        if first_open is not None:
+            first_open[0] = cur[0]
+            first_open[1] += cur[1]
+        else:
+            runs.append(cur)
     runs = [r for r in runs if r[1] > 0]
     if not runs:
         return None
     if swivel is None:
         st, ln = max(runs, key=lambda r: r[1])
-        x = st + 0.5 * ln
-        return (x + math.pi) % TWO_PI - math.pi
+        return (st + 0.5 * ln + pi) % TWO_PI - pi
     best = None
     for st, ln in runs:
         for edge in (st, st + ln):
-            d = abs((req - edge + math.pi) % TWO_PI - math.pi)
+            d = abs((req - edge + pi) % TWO_PI - pi)
             if best is None or d < best[0]:
                 best = (d, edge)
-    return (best[1] + math.pi) % TWO_PI - math.pi
+    return (best[1] + pi) % TWO_PI - pi

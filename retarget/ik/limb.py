@@ -192,7 +192,8 @@ class Limb:
         if swivel is not None and not np.all(np.isfinite(swivel)):
             raise RetargetError("swivel angles contain NaN or infinity")
         if aim is None and reference is None and base is None and self._fast_ok and np.shape(targets) == (3,):
-            t = [float(x) for x in targets]
+            t = targets.tolist() if isinstance(targets, np.ndarray) and targets.dtype == float else \
+                [float(x) for x in targets]
             if all(map(math.isfinite, t)):
                 out = self._solve_fast(t, orientations, swivel)
                 if out is not None:
@@ -268,9 +269,11 @@ class Limb:
         out = solve_one(self._scalar, t, goal, swivel)
         if out is None:
             return None
-        q, (reached, miss, ok, psi, angles, err, ori) = out
-        return np.array(q), SolveInfo(np.bool_(reached), np.float64(miss), np.bool_(ok), np.float64(psi),
-                                      np.array(angles), np.float64(err), np.float64(ori))
+        (q1, qh, q2), (reached, miss, ok, psi, (a1, ah, a2), err, ori) = out
+        # flat tuples make arrays faster than nested ones
+        return np.array(q1 + qh + q2).reshape(3, 4), SolveInfo(
+            np.bool_(reached), np.float64(miss), np.bool_(ok), np.float64(psi), np.array(a1 + ah + a2).reshape(3, 3),
+            np.float64(err), np.float64(ori))
 
     def _problem(self, g, orientations, aim, axis, reference, base, other: bool = False) -> "_Problem":
         """Everything up to the swivel choice: targets in the base frame, hinge angle, swivel families."""
