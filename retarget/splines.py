@@ -46,7 +46,8 @@ def cardinal(points, u, tension: float = 0.0, closed: bool = False) -> np.ndarra
     """Evaluate the Cardinal spline through ``points`` (K, D) or (B, K, D) at curve parameters ``u``.
 
     ``u`` runs from 0 at the first control point to K - 1 at the last (K for a closed curve), one unit per section;
-    shape (N,) for one curve or (B, N) for a batch. Returns (N, D) or (B, N, D). Values outside are clamped.
+    shape (N,) for one curve or (B, N) for a batch, or (N,) shared by a batch. Returns (N, D) or (B, N, D). Values
+    outside are clamped.
     """
     p = np.asarray(points, float)
     if p.ndim < 2 or p.shape[-2] < 2:
@@ -61,8 +62,10 @@ def cardinal(points, u, tension: float = 0.0, closed: bool = False) -> np.ndarra
     idx = seg[..., None] + np.arange(4)  # rows of the padded points, p_{k-1} .. p_{k+2}
     if p.ndim == 2:
         quad = pad[idx]  # (N, 4, D)
+    elif u.ndim == 1:  # parameters shared by the batch: one basis, one gather
+        return np.einsum("ni,bnid->bnd", basis, pad[:, idx])
     else:
-        quad = np.take_along_axis(pad[:, None], idx[..., None], axis=-2)  # (B, N, 4, D)
+        quad = pad[np.arange(len(pad))[:, None, None], idx]  # (B, N, 4, D)
     return np.einsum("...i,...id->...d", basis, quad)
 
 
@@ -117,11 +120,17 @@ def kochanek_bartels(times, values, t, tension=0.0, continuity=0.0, bias=0.0, en
     i = np.clip(np.searchsorted(times, tc, side="right") - 1, 0, len(times) - 2)
     h = times[i + 1] - times[i]
     f = ((tc - times[i]) / h)[:, None]
-    p0, p1, m0, m1 = v[i], v[i + 1], tout[i] * h[:, None], tin[i + 1] * h[:, None]
     if derivative == 0:
-        out = ((2 * f ** 3 - 3 * f ** 2 + 1) * p0 + (f ** 3 - 2 * f ** 2 + f) * m0 + (-2 * f ** 3 + 3 * f ** 2) * p1
-               + (f ** 3 - f ** 2) * m1)
-    elif derivative == 1:
+        # per-section cubic coefficients on the K - 1 sections, then one Horner evaluation per sample: a few
+        # operations on (N, D) arrays instead of the Hermite basis's dozen
+        hk = np.diff(times)[:, None]
+        a0, a1, m0k, m1k = v[:-1], v[1:], tout[:-1] * hk, tin[1:] * hk
+        c2 = 3.0 * (a1 - a0) - 2.0 * m0k - m1k
+        c3 = 2.0 * (a0 - a1) + m0k + m1k
+        out = a0[i] + f * (m0k[i] + f * (c2[i] + f * c3[i]))
+        return out[:, 0] if scalar else out
+    p0, p1, m0, m1 = v[i], v[i + 1], tout[i] * h[:, None], tin[i + 1] * h[:, None]
+    if derivative == 1:
         out = ((6 * f ** 2 - 6 * f) * p0 + (3 * f ** 2 - 4 * f + 1) * m0 + (-6 * f ** 2 + 6 * f) * p1
                + (3 * f ** 2 - 2 * f) * m1) / h[:, None]
         out = np.where(((t < times[0]) | (t > times[-1]))[:, None], 0.0, out)

@@ -91,7 +91,8 @@ class SwingCurves:
         # a foot that does not travel (a standing swing) still lifts: keep the points distinct
         self.points = pts
         self.tension = tension
-        self.table = ArcLength(lambda u: cardinal(pts, u, tension), 0.0, 3.0, samples=48, batch=len(pts))
+        # every swing's table samples the same parameters: evaluate them once for the batch (rows of u are equal)
+        self.table = ArcLength(lambda u: cardinal(pts, u[0], tension), 0.0, 3.0, samples=48, batch=len(pts))
         self._flat_s = (self.table.s + self._offsets()[:, None]).ravel()
         self._flat_u = np.broadcast_to(self.table.u, self.table.s.shape).ravel()
 

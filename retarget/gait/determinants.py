@@ -95,12 +95,17 @@ def side_sign(leg) -> np.ndarray:
     return np.where(np.asarray(leg) == LEFT, 1.0, -1.0)
 
 
-def pelvis_distance(plan: StepPlan, t, lead: float) -> np.ndarray:
+def pelvis_distance(plan: StepPlan, t, lead) -> np.ndarray:
     """Pelvis path distance (F,) m: ``lead`` m behind each landing foot at its strike (scaled down on the short
-    first and last steps), at rest at the start and the end."""
+    first and last steps), at rest at the start and the end. A (C,) array of leads gives (F, C) in one pass."""
     w = np.clip((plan.end - np.concatenate([[0.0], plan.end[:-1]])) / plan.timing.step_length_m, 0.0, 1.0)
     times = np.concatenate([[0.0], plan.strike, [plan.t_end]])
-    vals = np.concatenate([[0.0], plan.end - lead * w, [plan.distance]])
+    lead = np.asarray(lead, float)
+    if lead.ndim == 0:
+        vals = np.concatenate([[0.0], plan.end - lead * w, [plan.distance]])
+    else:
+        vals = np.concatenate([np.zeros((1, len(lead))), plan.end[:, None] - w[:, None] * lead[None, :],
+                               np.full((1, len(lead)), plan.distance)])
     return _keys(times, vals, t)
 
 
@@ -137,14 +142,14 @@ def arm_swing(plan: StepPlan, t, det: Determinants) -> dict:
     H-Anim signs: shoulder flexion (arm forward) and elbow flexion are negative x."""
     w = ramp_weights(plan)
     times = np.concatenate([[0.0], plan.strike, [plan.t_end]])
-    out = {}
+    cols, names = [], []
     for side, leg in (("l", 0), ("r", 1)):
         fwd = np.where(plan.leg == leg, -1.0, 1.0) * w  # +1: this arm forward (its leg is behind)
-        sh = _keys(times, np.concatenate([[0.0], -det.arm_swing * fwd, [0.0]]), t)
-        el = _keys(times, np.concatenate([[0.0], -(det.elbow_flexion + det.elbow_swing * fwd) * np.maximum(w, 0.0),
-                                          [0.0]]), t)
-        out[f"{side}_shoulder"], out[f"{side}_elbow"] = sh, el
-    return out
+        cols += [-det.arm_swing * fwd, -(det.elbow_flexion + det.elbow_swing * fwd) * np.maximum(w, 0.0)]
+        names += [f"{side}_shoulder", f"{side}_elbow"]
+    keys = np.concatenate([np.zeros((1, 4)), np.stack(cols, -1), np.zeros((1, 4))])
+    curves = _keys(times, keys, t)  # the four curves share their key times: one spline of 4-vectors
+    return {name: curves[:, k] for k, name in enumerate(names)}
 
 
 def zmp_lateral_displacement(plan: StepPlan, t, foot_offset: float, share: float, com_height: float,

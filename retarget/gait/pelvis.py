@@ -36,9 +36,9 @@ class PelvisCurves:
         unit = tm.step_length_m + tm.speed_mps * tm.t_ds_s
         leads = np.linspace(0.2, 0.6, 17) * unit
         if "s0" not in self._cache:  # the same in both passes: keyframed curves that do not depend on the feet
-            s0 = dt.pelvis_distance(plan, t, 0.0)
+            s01 = dt.pelvis_distance(plan, t, np.array([0.0, 1.0]))  # s_p is linear in the lead
             c = self._cache
-            c["s0"], c["g"] = s0, s0 - dt.pelvis_distance(plan, t, 1.0)  # s_p is linear in the lead
+            c["s0"], c["g"] = s01[:, 0], s01[:, 0] - s01[:, 1]
             c["yaw"] = dt.pelvic_rotation(plan, t, det.pelvic_rotation)
             c["roll"] = dt.pelvic_tilt(plan, t, det.pelvic_tilt)
             if det.zmp_lateral is None:

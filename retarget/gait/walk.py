@@ -26,6 +26,9 @@ from .path import Path
 from .pelvis import PelvisCurves, smooth_upper
 from .phases import LEFT, RIGHT, SWING, LegPhase, StepPlan, leg_phase, plan_steps
 
+#: frames/s of the first pass, which only corrects the lift-off pitch (the walk itself is sampled at its rate)
+FIRST_PASS_RATE = 50.0
+
 LEGS = {LEFT: ("l_hip", "l_knee", "l_talocrural", "l_metatarsophalangeal", "l_heel", "l_toe_tip"),
         RIGHT: ("r_hip", "r_knee", "r_talocrural", "r_metatarsophalangeal", "r_heel", "r_toe_tip")}
 
@@ -121,24 +124,32 @@ class Walker(PelvisCurves):
         w_all = dt.ramp_weights(plan)
         # The plantar-flexion determinant is an anatomical angle between foot and shank, but what the curves need
         # is the foot's pitch on the ground: that angle plus the shank's lean, which the leg's geometry decides. A
-        # first pass places feet and pelvis, reads the shank at the lift-off frames, and the second pass uses the
-        # corrected pitch.
+        # first pass places feet and pelvis on a coarser grid (only the correction needs it: its frames bracketing
+        # each lift-off are interpolated), reads the shank at lift-off, and the full-rate pass uses the corrected
+        # pitch.
         lift_pitch = {leg: (det.toe_off_plantarflexion + det.toe_off_shank_guess) * w_all[plan.leg == leg]
                       for leg in LEGS}
-        lift_frames = {leg: np.clip(np.round(plan.of_leg(leg)[0] * rate).astype(int), 0, nf - 1) for leg in LEGS}
+        lead = None
         if det.flat_foot:
             lift_pitch = {leg: np.zeros(int(np.sum(plan.leg == leg))) for leg in LEGS}
-        lead = None
-        for final in (False, True):
-            feet = {leg: self._foot(plan, leg, t, det, path, lift_pitch[leg], w_all[plan.leg == leg]) for leg in LEGS}
-            pel = self._pelvis(plan, t, det, path, feet, lead)
+        else:
+            r1 = min(rate, FIRST_PASS_RATE)
+            t1 = np.arange(int(np.floor(duration * r1 + 1e-9)) + 1) / r1
+            self.rate = r1
+            feet = {leg: self._foot(plan, leg, t1, det, path, lift_pitch[leg], w_all[plan.leg == leg]) for leg in LEGS}
+            pel = self._pelvis(plan, t1, det, path, feet, None)
             lead = pel["lead"]
-            if final or det.flat_foot:
-                break
             for leg in LEGS:
-                k = lift_frames[leg]
-                err = det.toe_off_plantarflexion * w_all[plan.leg == leg] - self._plantarflexion(leg, feet, pel, k)
+                x = np.clip(plan.of_leg(leg)[0] * r1, 0.0, len(t1) - 1.0)
+                k0 = np.minimum(np.floor(x).astype(int), len(t1) - 2)
+                pf = self._plantarflexion(leg, feet, pel, np.concatenate([k0, k0 + 1])).reshape(2, -1)
+                at_lift = pf[0] + (x - k0) * (pf[1] - pf[0])
+                err = det.toe_off_plantarflexion * w_all[plan.leg == leg] - at_lift
                 lift_pitch[leg] = np.clip(lift_pitch[leg] + err, 0.0, np.radians(80.0))
+            self.rate = rate
+            self._cache = {}
+        feet = {leg: self._foot(plan, leg, t, det, path, lift_pitch[leg], w_all[plan.leg == leg]) for leg in LEGS}
+        pel = self._pelvis(plan, t, det, path, feet, lead)
         return self._assemble(plan, t, rate, det, path, feet, pel)
 
     def _plantarflexion(self, leg, feet, pel, k):
@@ -244,7 +255,8 @@ class Walker(PelvisCurves):
             ok[st] = info.ok
         if sw.any():
             qs, info = limb.solve(f["ankle"][sw], base=pel["base"][sw], reference=ref[sw])
-            shank = limb.forward_transforms(qs, pel["base"][sw])[:, 1, :3, :3]
+            m = quat_to_matrix(qs[:, :2])  # the shank's world frame: base, hip, knee
+            shank = pel["base"][sw][:, :3, :3] @ m[:, 0] @ m[:, 1]
             qs[:, 2] = matrix_to_quat(np.swapaxes(shank, -1, -2) @ f["rot"][sw])
             f["shank_up"] = shank[:, 1, :]  # the swing shank's world height row, for the toe clearance
             q[sw] = qs
@@ -268,11 +280,17 @@ class Walker(PelvisCurves):
         ay = f["ankle"][sw, 1] - self.ground
         clearance = 0.02 * self.leg_length
         neutral = np.array([1.0, 0.0, 0.0, 0.0])
-        # the most neutral of three blends that keeps the foot clear of the ground (all three in one batch)
-        shares = np.array([1 / 3, 2 / 3, 1.0])
-        n = len(sw)
-        r = quat_to_matrix(quat_slerp(np.tile(qs[:, 2], (3, 1)), neutral, (shares[:, None] * bump).ravel()))
-        row = np.einsum("fj,sfjk->sfk", shank_y, r.reshape(3, n, 3, 3))  # world height row of the foot
+        # the most neutral of three blends that keeps the foot clear of the ground. A blend toward neutral turns
+        # about the ankle rotation's own axis a by a share of its angle, so the foot's world height row is
+        # y + sin(phi) y[a]x + (1 - cos(phi)) y[a]x^2 (Rodrigues) for every share at once
+        q2 = qs[:, 2] * np.where(qs[:, 2, :1] < 0.0, -1.0, 1.0)  # the short way round, as the slerp goes
+        vn = np.linalg.norm(q2[:, 1:], axis=1)
+        ax = q2[:, 1:] / np.maximum(vn, 1e-12)[:, None]
+        theta = 2.0 * np.arctan2(vn, q2[:, 0])
+        yk = np.cross(shank_y, ax)  # y [a]x as a row: y x a
+        ykk = np.cross(yk, ax)
+        phi = theta * (1.0 - np.array([1 / 3, 2 / 3, 1.0])[:, None] * bump)  # (3, n)
+        row = shank_y + np.sin(phi)[..., None] * yk + (1.0 - np.cos(phi))[..., None] * ykk  # (3, n, 3)
         ball = ay + row @ ball_rel
         toe = ball + np.einsum("sfk,fk->sf", row, toe_rot @ toe_rel)
         heel = ay + row @ heel_rel
