@@ -51,7 +51,11 @@ def rotations(o, n: int, what: str = "orientations") -> np.ndarray:
         raise RetargetError(f"{what} must be (N, 3, 3) matrices or (N, 4) quaternions, got shape {o.shape}")
     o = _finite(o.reshape(-1, 3, 3), what)
     off = np.abs(np.einsum("nki,nkj->nij", o, o) - np.eye(3)).max(axis=(1, 2)) if len(o) else np.zeros(0)
-    bad = (off > 1e-6) | (np.linalg.det(o) < 0) if len(o) else off > 0
+    # the determinant written out: np.linalg.det's LAPACK call per 3x3 costs more than the arithmetic
+    det = (o[:, 0, 0] * (o[:, 1, 1] * o[:, 2, 2] - o[:, 1, 2] * o[:, 2, 1])
+           - o[:, 0, 1] * (o[:, 1, 0] * o[:, 2, 2] - o[:, 1, 2] * o[:, 2, 0])
+           + o[:, 0, 2] * (o[:, 1, 0] * o[:, 2, 1] - o[:, 1, 1] * o[:, 2, 0]))
+    bad = (off > 1e-6) | (det < 0)
     if bad.any():
         raise RetargetError(f"{what} must be rotation matrices (orthonormal, determinant +1); row "
                             f"{int(np.argmax(bad))} is not")

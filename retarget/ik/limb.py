@@ -25,6 +25,7 @@ from ..errors import RetargetError
 from .fast import ScalarLimb, is_rotation, solve_one
 from .inputs import points, rotation_between, rotations
 from .inputs import targets as targets_of
+from .quat import to_quat
 from .spherical import SphericalLimits
 from .srs import SRSChain, at, hinge_matrix
 from .swivel import choose_swivel, pinned_swivel
@@ -344,11 +345,11 @@ class Limb:
             r2[fix2] = self.end_limits.matrix(ang2[fix2])
         limits_ok = feasible & (v1 + v2 <= 1e-9)
         q = np.empty((n, 3, 4))
-        if goal is not None:
-            q[:, 0::2] = matrix_to_quat(np.stack([r1, r2], axis=1))
+        to_quat(r1, q[:, 0])
+        if goal is not None or fix2.any():
+            to_quat(r2, q[:, 2])
         else:
-            q[:, 0] = matrix_to_quat(r1)
-            q[:, 2] = matrix_to_quat(self.end_zero) if not fix2.any() else matrix_to_quat(r2)
+            q[:, 2] = matrix_to_quat(self.end_zero)
         q[:, 1, 0], q[:, 1, 1], q[:, 1, 2:] = np.cos(0.5 * theta), np.sin(0.5 * theta), 0.0
         angles = np.stack([ang1, np.stack([theta, np.zeros(n), np.zeros(n)], -1), ang2], axis=1)
         end = np.einsum("nij,nj->ni", r1, ch.end_rest(theta))
