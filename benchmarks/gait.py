@@ -1,8 +1,10 @@
 """Walk generation time: 10 s of walk at 100 Hz (1001 frames) on the 1.75 m H-Anim humanoid, IK included.
 
-Goal: at most 20 ms. Measured in the same run, as baselines: the IK alone (retarget.ik.Limb.solve for both legs on
-the same 1001 targets, stance with orientation and swing position-only, as the generator calls it), and the
-per-frame approach the batch design replaces (Limb.solve called once per frame for 100 frames, scaled to 1001).
+Goal: at most 20 ms (wall, best of 30: the VM is shared, the best run is the one nobody else interrupted; the
+best CPU time of the same runs is printed beside it). Measured in the same run, as baselines: the IK alone
+(retarget.ik.Limb.solve for both legs on the same 1001 targets, stance with orientation and swing position-only,
+with knee references, as the generator calls it), and the per-frame approach the batch design replaces
+(Limb.solve called once per frame for 100 frames, scaled to 1001).
 Also: a robot walk on profiles/sim_humanoid.toml with its balance search (several generations).
 Run: .venv/bin/python benchmarks/gait.py
 """
@@ -11,6 +13,7 @@ from __future__ import annotations
 import json
 import os
 import sys
+import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
@@ -30,23 +33,29 @@ def main() -> None:
     walker = Walker(sk)
     tm = timing(1.75, cadence=110)
     walker.walk(tm, 10.0, 100.0)  # warm caches
-    t_walk = best_of(lambda: walker.walk(tm, 10.0, 100.0), repeat=15)  # best of many: the VM is shared
+    t_walk, cpu_walk = float("inf"), float("inf")
+    for _ in range(30):  # best of many: the VM is shared
+        w0, c0 = time.perf_counter(), time.process_time()
+        walker.walk(tm, 10.0, 100.0)
+        t_walk, cpu_walk = min(t_walk, time.perf_counter() - w0), min(cpu_walk, time.process_time() - c0)
 
     res = walker.walk(tm, 10.0, 100.0)
     targets = {}
     for leg, side in ((0, "l"), (1, "r")):
         targets[leg] = (res.curves[f"{side}_ankle"], res.curves[f"{side}_state"] == SWING)
-    base = res.clip.world()[:, sk.index("sacroiliac")]
-    rot = res.clip.world()[:, [sk.index("l_talocrural"), sk.index("r_talocrural")], :3, :3]
+    world = res.clip.world()
+    base = world[:, sk.index("sacroiliac")]
+    rot = world[:, [sk.index("l_talocrural"), sk.index("r_talocrural")], :3, :3]
+    knee = world[:, [sk.index("l_knee"), sk.index("r_knee")]][:, :, :3, 3] + [0.0, 0.0, 0.3]  # knees forward
 
     def ik_only():
         for leg in (0, 1):
             a, sw = targets[leg]
             limb = walker.limbs[leg]
-            limb.solve(a[~sw], rot[~sw, leg], base=base[~sw])
-            limb.solve(a[sw], base=base[sw])
+            limb.solve(a[~sw], rot[~sw, leg], base=base[~sw], reference=knee[~sw, leg])
+            limb.solve(a[sw], base=base[sw], reference=knee[sw, leg])
 
-    t_ik = best_of(ik_only, repeat=15)
+    t_ik = best_of(ik_only, repeat=30)
 
     def per_frame():
         for k in range(100):
@@ -60,6 +69,7 @@ def main() -> None:
     print(json.dumps({
         "benchmark": "gait", "walk": "10 s at 100 Hz, 1001 frames, H-Anim LOA1 1.75 m, 110 steps/min",
         "walk_ms": round(t_walk * 1e3, 2), "goal_ms": 20.0, "meets_goal": t_walk <= 0.020,
+        "walk_cpu_ms": round(cpu_walk * 1e3, 2),
         "baseline_ik_only_ms": round(t_ik * 1e3, 2),
         "ik_share": round(t_ik / t_walk, 3),
         "baseline_per_frame_ik_ms": round(t_loop * 1e3, 1),

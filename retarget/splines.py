@@ -69,6 +69,16 @@ def cardinal(points, u, tension: float = 0.0, closed: bool = False) -> np.ndarra
     return np.einsum("...i,...id->...d", basis, quad)
 
 
+def cardinal_coefficients(points, tension: float = 0.0) -> np.ndarray:
+    """Polynomial coefficients of an open Cardinal spline's sections: (..., K - 1, 4, D), rows for u^3, u^2, u, 1
+    of each section's local parameter 0..1 (the same curve as :func:`cardinal`, for evaluating it many times)."""
+    p = np.asarray(points, float)
+    pad = _padded(p, False)
+    k = p.shape[-2]
+    quads = np.stack([pad[..., j:j + 4, :] for j in range(k - 1)], axis=-3)  # (..., K - 1, 4, D)
+    return np.einsum("ij,...jd->...id", cardinal_matrix(tension), quads)
+
+
 def _tcb_tangents(t, p, tension, continuity, bias, end_tangent):
     """Incoming and outgoing tangents (K, D), in value per second, of the Kochanek-Bartels spline."""
     k = len(t)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..splines import ArcLength, cardinal, kochanek_bartels
+from ..splines import ArcLength, cardinal_coefficients, kochanek_bartels
 from .phases import HEEL_ROCKER, SWING, LegPhase, StepPlan
 
 
@@ -91,10 +91,21 @@ class SwingCurves:
         # a foot that does not travel (a standing swing) still lifts: keep the points distinct
         self.points = pts
         self.tension = tension
-        # every swing's table samples the same parameters: evaluate them once for the batch (rows of u are equal)
-        self.table = ArcLength(lambda u: cardinal(pts, u[0], tension), 0.0, 3.0, samples=48, batch=len(pts))
+        # the curves are evaluated many times (the table, then every swing frame): keep their section polynomials
+        self.coef = cardinal_coefficients(pts, tension)  # (S, 3, 4, 2)
+        self.table = ArcLength(self._shared, 0.0, 3.0, samples=48, batch=len(pts))
         self._flat_s = (self.table.s + self._offsets()[:, None]).ravel()
         self._flat_u = np.broadcast_to(self.table.u, self.table.s.shape).ravel()
+
+    def _shared(self, u):
+        """Every swing at the same parameters (rows of ``u`` (S, N) are equal): (S, N, 2)."""
+        seg, f = self._split(u[0])
+        return np.einsum("sniD,ni->snD", self.coef[:, seg], np.stack([f ** 3, f * f, f, np.ones_like(f)], -1))
+
+    @staticmethod
+    def _split(u):
+        seg = np.minimum(np.floor(u).astype(np.int64), 2)
+        return seg, u - seg
 
     def _offsets(self):
         return np.arange(len(self.points)) * (float(self.table.s[:, -1].max()) + 1.0)
@@ -103,8 +114,9 @@ class SwingCurves:
         """Points (N, 2) = (path distance, height) of swings ``swing`` (N,) at distance fractions (N,) 0..1."""
         length = self.table.s[swing, -1]
         d = np.clip(fraction, 0.0, 1.0) * length + self._offsets()[swing]
-        u = np.interp(d, self._flat_s, self._flat_u)
-        return cardinal(self.points[swing], u[:, None], self.tension)[:, 0]
+        seg, f = self._split(np.interp(d, self._flat_s, self._flat_u))
+        c = self.coef[swing, seg]  # (N, 4, 2)
+        return ((c[:, 0] * f[:, None] + c[:, 1]) * f[:, None] + c[:, 2]) * f[:, None] + c[:, 3]
 
 
 def foot_pitch(plan: StepPlan, leg: int, t, lift_pitch, strike_pitch, swing_neutral_at: float = 0.5):
