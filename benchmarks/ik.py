@@ -28,7 +28,7 @@ from retarget.ik import Limb  # noqa: E402
 ORDER = "XZY"
 
 
-def random_poses(limb, n, rng):
+def random_poses(limb, n, rng, with_q=False):
     sk = limb.skeleton
     lo, hi = sk.lower[limb.joints], sk.upper[limb.joints]
     ang = rng.uniform(lo, hi, (n, 3, 3))
@@ -37,10 +37,12 @@ def random_poses(limb, n, rng):
     rh = euler_to_matrix(np.stack([ang[:, 1, 0], np.zeros(n), np.zeros(n)], -1), "XYZ")
     r2 = euler_to_matrix(ang[:, 2, perm], ORDER)
     q = matrix_to_quat(np.stack([r1, rh, r2], 1))
+    if with_q:
+        return limb.forward(q), r1 @ rh @ r2, q
     return limb.forward(q), r1 @ rh @ r2
 
 
-def best_of(f, repeat=3):
+def best_of(f, repeat=5):
     best = float("inf")
     for _ in range(repeat):
         t = time.perf_counter()
@@ -85,19 +87,39 @@ def main():
     sk = humanoid(1)
     limb = Limb(sk, "l_hip", "l_knee", "l_talocrural")
     free = Limb(sk, "l_hip", "l_knee", "l_talocrural", limits=False)
-    x, g = random_poses(limb, args.n, rng)
+    x, g, q0 = random_poses(limb, args.n, rng, with_q=True)
+    knee = limb.middle(q0)
     out = {"machine": {"nproc": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
-                       "platform": platform.platform()},
+                       "platform": platform.platform(), "load_average_at_start": os.getloadavg()},
            "chain": "H-Anim LOA1 left leg (l_hip XZY, l_knee x, l_talocrural XZY), skeleton limits", "batch": {}}
 
-    for label, lb, gg in (("position", limb, None), ("position_orientation", limb, g),
-                          ("position_no_limits", free, None), ("position_orientation_no_limits", free, g)):
-        lb.solve(x[:1000], None if gg is None else gg[:1000])
-        t = best_of(lambda: lb.solve(x, gg))
-        q, info = lb.solve(x, gg)
+    # free swivel (middle of the longest feasible run: every target builds its arcs), then the reference-knee mode
+    # the walk generator uses (the knee of the pose the target came from: the request is feasible and accepted)
+    for label, lb, gg, ref in (("position", limb, None, None), ("position_orientation", limb, g, None),
+                               ("position_no_limits", free, None, None),
+                               ("position_orientation_no_limits", free, g, None),
+                               ("position_reference_knee", limb, None, knee),
+                               ("position_orientation_reference_knee", limb, g, knee)):
+        lb.solve(x[:1000], None if gg is None else gg[:1000], reference=None if ref is None else ref[:1000])
+        t = best_of(lambda: lb.solve(x, gg, reference=ref))
+        q, info = lb.solve(x, gg, reference=ref)
         err = np.linalg.norm(lb.forward(q) - x, axis=1)
         out["batch"][label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t, "accuracy": accuracy(err),
                                "all_ok": bool(np.all(info.ok))}
+        if ref is not None:
+            out["batch"][label]["knee_error_max_m"] = float(np.abs(lb.middle(q) - ref).max())
+
+    # where a batch's time goes: ns per target of each stage, one cache-sized chunk
+    stages = {}
+    for label, gg in (("position", None), ("position_orientation", g)):
+        m = 8192
+        pb = limb._problem(x[:m], None if gg is None else gg[:m], None, None, None, None)
+        psi, feas = limb._choose(pb, None)
+        stages[label] = {name: 1e9 * best_of(f, 7) / m for name, f in (
+            ("setup_families", lambda: limb._problem(x[:m], None if gg is None else gg[:m], None, None, None, None)),
+            ("swivel_intervals", lambda: limb._choose(pb, None)),
+            ("finish_angles_quaternions_errors", lambda: limb._finish(pb, psi, feas)))}
+    out["stages_ns_per_target_chunk_8192"] = stages
 
     # the 6-DOF servo leg of the shipped simulated humanoid (hip yaw/roll/pitch, knee, ankle pitch/roll)
     from rig.profile import load_profile
@@ -155,6 +177,14 @@ def main():
     out["ratio"].update({
         f"batch_{lab}_speedup_vs_ikpy": ref[lab]["seconds_per_solve"] * out["batch"][lab]["solves_per_s"]
         for lab in ("position", "position_orientation")})
+    # issue 4's goals
+    goals = {"batch_solves_per_s": 2e6, "single_speedup_vs_ikpy": 500.0}
+    out["goals"] = {**goals, "met": {
+        **{f"batch_{lab}": out["batch"][lab]["solves_per_s"] >= goals["batch_solves_per_s"]
+           for lab in ("position", "position_orientation", "position_no_limits")},
+        **{f"single_{lab}": out["ratio"][f"single_{lab}_speedup_vs_ikpy"] >= goals["single_speedup_vs_ikpy"]
+           for lab in ("position", "position_orientation")}}}
+    out["machine"]["load_average_at_end"] = os.getloadavg()
     print(json.dumps(out, indent=2))
 
 

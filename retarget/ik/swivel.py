@@ -117,14 +117,13 @@ def choose_swivel(joints, n: int, preferred=None, table=None):
             psi[rest], feasible[rest] = psi_r, feas_r
             return psi, feasible
     roots, idx = _sorted_roots(fa, fb, fc)
-    k = roots.shape[1]
-    missing = roots > 2.0 * np.pi                                 # the _NONE sentinels, sorted last
-    flip = np.left_shift(1, idx)
-    flip[missing] = 0                                             # which sign each root flips
-    first = np.where(missing[:, 0], -np.pi, roots[:, 0])
+    # a missing root (sorted last) becomes an empty arc at the end of the turn: it neither breaks nor extends a
+    # run, so the sign it "flips" never matters
+    flip = np.left_shift(1, idx)                                  # which sign each root flips
+    first = roots[:, 0]
+    first = np.where(first > TWO_PI, -np.pi, first)
     wrap_end = first + TWO_PI
-    starts = roots
-    starts[missing] = np.broadcast_to(wrap_end[:, None], missing.shape)[missing]
+    starts = np.minimum(roots, wrap_end[:, None])                 # real roots lie in [first, pi]
     starts[:, 0] = first
     ends = np.empty_like(starts)
     ends[:, :-1] = starts[:, 1:]
@@ -148,25 +147,24 @@ def choose_swivel(joints, n: int, preferred=None, table=None):
     # runs of feasible arcs: the run ending at arc t has length c_t - c_(last breaker before t), c the cumulative
     # feasible length; the run that crosses +-pi is the tail after the last breaker joined to the head before
     # the first one
-    cum = np.cumsum(np.where(feas, lengths, 0.0), axis=1)
-    run = cum - np.maximum.accumulate(np.where(breaker, cum, 0.0), axis=1)
+    cum = np.cumsum(lengths * feas, axis=1)
+    run = cum - np.maximum.accumulate(cum * breaker, axis=1)
     head = ~np.logical_or.accumulate(breaker, axis=1)
     run += head * run[:, -1:]
     run *= feas
     best = np.argmax(run, axis=1)
     best_len = run[rows, best]
     feasible = whole | (best_len > 0)
-    ends2 = ends
 
     if pref is None:
-        psi = np.where(whole, 0.0, wrap(ends2[rows, best] - 0.5 * best_len))
+        psi = np.where(whole, 0.0, wrap(ends[rows, best] - 0.5 * best_len))
     else:
         psi = pref.copy()
         bad = ~whole & feasible & ~table[_key_at(fa, fb, fc, pref)]
         if bad.any():
             # every (end - run, end) is a feasible interval and together they cover the feasible set
             p = pref[bad][:, None]
-            e, ln = ends2[bad], run[bad]
+            e, ln = ends[bad], run[bad]
             st = e - ln
             ds = np.where(ln > 0, np.abs(wrap(p - st)), np.inf)
             de = np.where(ln > 0, np.abs(wrap(p - e)), np.inf)
