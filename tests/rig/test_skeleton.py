@@ -93,4 +93,23 @@ def test_right_side_limits_mirror_the_left():
     assert np.allclose(s.lower[r], [s.lower[l, 0], -s.upper[l, 1], -s.upper[l, 2]])
     assert np.allclose(s.upper[r], [s.upper[l, 0], -s.lower[l, 1], -s.lower[l, 2]])
     k = s.index("l_knee")
-    assert s.lower[k, 0] == 0 and s.upper[k, 0] > 2.0 and s.upper[k, 1] == s.lower[k, 1] == 0
+    assert s.upper[k, 0] > 2.0 and s.upper[k, 1] == s.lower[k, 1] == 0  # a hinge that flexes far
+
+
+def test_the_knee_can_straighten_the_leg_and_no_further():
+    """The standard centres leave the knee about 18 degrees bent at rest; its lower limit is exactly straight."""
+    from rig import Pose
+    from rig.rotation import quat_from_axis_angle
+
+    s = humanoid(1)
+    for side in "lr":
+        k = s.index(f"{side}_knee")
+        pose = Pose.rest(s)
+        pose.rotations[k] = quat_from_axis_angle([1, 0, 0], s.lower[k, 0])
+        p = pose.positions()
+        thigh = p[k] - p[s.index(f"{side}_hip")]
+        shank = p[s.index(f"{side}_talocrural")] - p[k]
+        # sagittal (y-z) directions of thigh and shank coincide: a straight leg
+        t, h = thigh[1:] / np.linalg.norm(thigh[1:]), shank[1:] / np.linalg.norm(shank[1:])
+        assert np.allclose(t, h, atol=1e-12)
+        assert np.degrees(-s.lower[k, 0]) == pytest.approx(18.08, abs=0.01)
