@@ -157,12 +157,11 @@ class SRSChain:
         c0 = _cross(a0, b0)
         u, v = self.swivel_basis(n)
         w = self.side * v
-        ub, wc, wb, uc = _outer(u, b0), _outer(w, c0), _outer(w, b0), _outer(u, c0)
         a = _outer(n, a0)
-        b = ub + wc
-        c = wb - uc
+        b = _outer_sum(u, b0, w, c0)
+        c = _outer_sum(w, b0, u, c0, -1.0)
         if self.side < 0:
-            c = -c
+            np.negative(c, out=c)
         return a, b, c, u, v, (a0, b0, c0, w)
 
     def end_family(self, n, u, frames, theta, goal):
@@ -178,12 +177,20 @@ class SRSChain:
                             axis=-1)
 
         ra, rb, rc = back(a0), back(b0), back(c0)
-        gn, gu, gw = (np.einsum("nji,nj->ni", goal, x) for x in (n, u, w))
+        g0, g1, g2 = goal[:, 0], goal[:, 1], goal[:, 2]      # rows of G: G^T x = x0 g0 + x1 g1 + x2 g2
+
+        def gt(x):
+            out = g0 * x[:, 0:1]
+            out += g1 * x[:, 1:2]
+            out += g2 * x[:, 2:3]
+            return out
+
+        gn, gu, gw = gt(n), gt(u), gt(w)
         ea = _outer(ra, gn)
-        eb = _outer(rb, gu) + _outer(rc, gw)
-        ec = _outer(rb, gw) - _outer(rc, gu)
+        eb = _outer_sum(rb, gu, rc, gw)
+        ec = _outer_sum(rb, gw, rc, gu, -1.0)
         if self.side < 0:
-            ec = -ec
+            np.negative(ec, out=ec)
         return ea, eb, ec
 
 
@@ -196,6 +203,17 @@ def _cross(a, b):
 def _outer(a, b):
     """Row-wise outer products (N, 3) x (N, 3) -> (N, 3, 3)."""
     return a[:, :, None] * b[:, None, :]
+
+
+def _outer_sum(a, b, c, d, sign: float = 1.0):
+    """a b^T + sign c d^T row by row, (N, 3) each -> (N, 3, 3), with one temporary instead of two."""
+    out = a[:, :, None] * b[:, None, :]
+    t = c[:, :, None] * d[:, None, :]
+    if sign > 0:
+        out += t
+    else:
+        out -= t
+    return out
 
 
 def wrap_pm(x):
