@@ -35,17 +35,8 @@ class PelvisCurves:
         # lead (front ankle ahead of the pelvis at each strike): the one that lets the pelvis ride highest
         unit = tm.step_length_m + tm.speed_mps * tm.t_ds_s
         leads = np.linspace(0.2, 0.6, 17) * unit
-        if "s0" not in self._cache:  # the same in both passes: keyframed curves that do not depend on the feet
-            s01 = dt.pelvis_distance(plan, t, np.array([0.0, 1.0]))  # s_p is linear in the lead
-            c = self._cache
-            c["s0"], c["g"] = s01[:, 0], s01[:, 0] - s01[:, 1]
-            c["yaw"] = dt.pelvic_rotation(plan, t, det.pelvic_rotation)
-            c["roll"] = dt.pelvic_tilt(plan, t, det.pelvic_tilt)
-            if det.zmp_lateral is None:
-                c["lat"] = dt.lateral_displacement(plan, t, det.lateral_fraction * self.leg_length, det.lateral_hold)
-            else:
-                c["lat"] = dt.zmp_lateral_displacement(plan, t, abs(self.feet[LEFT].ankle[0] - self.root[0]),
-                                                       det.zmp_lateral, self.com_height, self.rate)
+        if "s0" not in self._cache:
+            self._keyframed(plan, t, det)
         s0, g, yaw, roll, lat = (self._cache[k] for k in ("s0", "g", "yaw", "roll", "lat"))
         if lead is not None:
             pass
@@ -71,6 +62,19 @@ class PelvisCurves:
         return {"root": root, "r_root": r_root[0], "base": base, "distance": s_p, "yaw": yaw, "roll": roll,
                 "heading": path.heading(s_p),
                 "lateral": lat, "lead": lead, "ymax": ymax[0]}
+
+    def _keyframed(self, plan, t, det):
+        """The pelvis curves (F,) that do not depend on the feet, into the cache: both passes sample them."""
+        s01 = dt.pelvis_distance(plan, t, np.array([0.0, 1.0]))  # s_p is linear in the lead
+        c = self._cache
+        c["s0"], c["g"] = s01[:, 0], s01[:, 0] - s01[:, 1]
+        c["yaw"] = dt.pelvic_rotation(plan, t, det.pelvic_rotation)
+        c["roll"] = dt.pelvic_tilt(plan, t, det.pelvic_tilt)
+        if det.zmp_lateral is None:
+            c["lat"] = dt.lateral_displacement(plan, t, det.lateral_fraction * self.leg_length, det.lateral_hold)
+        else:
+            c["lat"] = dt.zmp_lateral_displacement(plan, t, abs(self.feet[LEFT].ankle[0] - self.root[0]),
+                                                   det.zmp_lateral, self.com_height, self.rate)
 
     def _ymax(self, path, s_p, yaw, roll, lat, det, feet, rotations: bool = True):
         """For candidate pelvis distance curves (C, F): the highest root (C, F) both legs reach, the root at

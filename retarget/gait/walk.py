@@ -134,7 +134,21 @@ class Walker(PelvisCurves):
             lift_pitch = {leg: np.zeros(int(np.sum(plan.leg == leg))) for leg in LEGS}
         else:
             r1 = min(rate, FIRST_PASS_RATE)
-            t1 = np.arange(int(np.floor(duration * r1 + 1e-9)) + 1) / r1
+            step = rate / r1
+            if abs(step - round(step)) < 1e-9:
+                # the coarse grid is every step-th frame: the curves that do not depend on the feet are sampled
+                # once at the full rate and shared
+                sub = slice(None, None, int(round(step)))
+                t1 = t[sub]
+                self._keyframed(plan, t, det)
+                for leg in LEGS:
+                    self._cache[("phase", leg)] = leg_phase(plan, leg, t)
+                full, self._cache = self._cache, {
+                    k: (LegPhase(*(a[sub] for a in (v.state, v.swing, v.u, v.anchor))) if isinstance(v, LegPhase)
+                        else v[sub]) for k, v in self._cache.items()}
+            else:
+                t1 = np.arange(int(np.floor(duration * r1 + 1e-9)) + 1) / r1
+                full = {}
             self.rate = r1
             feet = {leg: self._foot(plan, leg, t1, det, path, lift_pitch[leg], w_all[plan.leg == leg]) for leg in LEGS}
             pel = self._pelvis(plan, t1, det, path, feet, None)
@@ -147,7 +161,7 @@ class Walker(PelvisCurves):
                 err = det.toe_off_plantarflexion * w_all[plan.leg == leg] - at_lift
                 lift_pitch[leg] = np.clip(lift_pitch[leg] + err, 0.0, np.radians(80.0))
             self.rate = rate
-            self._cache = {}
+            self._cache = full
         feet = {leg: self._foot(plan, leg, t, det, path, lift_pitch[leg], w_all[plan.leg == leg]) for leg in LEGS}
         pel = self._pelvis(plan, t, det, path, feet, lead)
         return self._assemble(plan, t, rate, det, path, feet, pel)
