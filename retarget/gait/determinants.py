@@ -62,8 +62,8 @@ class Determinants:
     apex_at: float = 0.35                       # where along the swing the apex sits (share of its travel)
     lead_fraction: float | None = 0.46          # front ankle ahead of the pelvis at heel strike / (step + ds
                                                 # travel); None: the lead that lets the pelvis ride highest
-    velocity_ramp: float = 0.04                 # share of a swing each straight ramp of the velocity curve takes:
-                                                # short, so the foot leaves at the pace the push-off gave it
+    velocity_ramp: float = 0.15                 # share of a swing each straight ramp of the velocity curve takes:
+                                                # short, so the foot is soon under way after the push-off
     arm_swing: float = D(16.0)                  # shoulder flexion/extension amplitude
     elbow_flexion: float = D(18.0)              # mean elbow flexion while walking
     elbow_swing: float = D(8.0)
