@@ -109,6 +109,13 @@ def main():
         if ref is not None:
             out["batch"][label]["knee_error_max_m"] = float(np.abs(lb.middle(q) - ref).max())
 
+    # the same free-swivel batches on two threads (numpy releases the GIL in its loops; the machine's two cores are
+    # shared with whatever else runs, so this shows the headroom, not a guaranteed gain)
+    two = Limb(sk, "l_hip", "l_knee", "l_talocrural", workers=2)
+    for label, gg in (("position_2_threads", None), ("position_orientation_2_threads", g)):
+        t = best_of(lambda: two.solve(x, gg))
+        out["batch"][label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t}
+
     # where a batch's time goes: ns per target of each stage, one cache-sized chunk
     stages = {}
     for label, gg in (("position", None), ("position_orientation", g)):

@@ -47,8 +47,8 @@ def _key_at(fa, fb, fc, psi):
 
 #: roots are sorted as floats carrying their function's index in their lowest mantissa bits (one np.sort instead of
 #: argsort + take_along_axis, which costs 4-10x more on rows this short); shifted into [8, 16) they share one
-#: exponent, so four index bits move a root by at most 16 ulps of 16: ~3e-14 rad, well below the _ARC (1e-12) under
-#: which coincident roots merge
+#: exponent, so the four index bits of up to 16 functions move a root by at most 16 ulps of 16: ~3e-14 rad, well
+#: below the _ARC (1e-12) under which coincident roots merge
 _SHIFT = 12.0
 _NONE = 100.0   # stands in for a missing root: sorts after every real one
 
