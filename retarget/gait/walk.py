@@ -213,7 +213,11 @@ class Walker(PelvisCurves):
         # floor between frames: raise the ankle, smoothly, by any shortfall of its lowest point
         sw = ph.state == SWING
         up = rot[:, 1, :]  # heights of foot points: the rotation's middle row
-        low = ankle[:, 1] + np.minimum(up @ (foot.heel - foot.ankle), up @ (foot.ball - foot.ankle)) - self.ground
+        ball_h = up @ (foot.ball - foot.ankle)
+        a = toes + np.minimum(pitch, 0.0)  # the toes' own pitch in the ground frame (see the toe joint below)
+        d = foot.toe - foot.ball
+        toe_h = ball_h + np.cos(a) * d[1] - np.sin(a) * d[2]
+        low = ankle[:, 1] + np.minimum(np.minimum(up @ (foot.heel - foot.ankle), ball_h), toe_h) - self.ground
         short = np.where(sw, np.maximum(-low, 0.0), 0.0)
         if short.any():
             lift = smooth_upper(short, max(1, int(round(0.02 * self.rate))))
