@@ -112,7 +112,7 @@ def test_joint_ranges_of_a_normal_walk_match_the_human_reference(normal):
         assert np.all((20.0 <= ev["ankle_toe_off"]) & (ev["ankle_toe_off"] <= 25.0))  # plantarflexion 20-25
     # vertical excursion of the pelvis: tens of millimetres, not a bounce (REFERENCE: ~46 mm of the CoM)
     y = r.curves["pelvis"][sl, 1]
-    assert 0.02 < y.max() - y.min() < 0.08
+    assert 0.03 < y.max() - y.min() < 0.08
 
 
 def test_the_knee_straightens_in_the_walk(normal):
