@@ -42,6 +42,6 @@ def test_requested_swivels_answer_per_row_whatever_else_is_in_the_batch():
     for rows, tol in ((kept, 0.0), (~kept, 1e-9)):
         qs, inf = limb.solve(x[rows], g0[rows], swivel=sw[rows])
         assert np.abs(inf.swivel - info.swivel[rows]).max() <= tol
-        assert np.abs(qs - q[rows]).max() <= max(tol, 1e-12)   # the same swivel, rounded the same to ~1e-15
+        assert np.abs(qs - q[rows]).max() <= max(tol, 1e-12)   # the same swivel; cos/sin of it may round apart
         assert np.array_equal(inf.limits_ok, info.limits_ok[rows])
     assert np.abs(limb.forward(q[info.ok]) - x[info.ok]).max() < 1e-9
