@@ -63,19 +63,20 @@ class Motors:
             sent[idx] = g.write(goal[idx], clamp=clamp)
         return sent
 
-    @property
-    def lower(self) -> np.ndarray:
+    def _gather(self, attr: str) -> np.ndarray:
         out = np.zeros(len(self.profile.actuators))
         for g, idx in self.groups:
-            out[idx] = g.lower
+            out[idx] = getattr(g, attr)
         return out
 
     @property
+    def lower(self) -> np.ndarray:
+        """(A,) the limits each group enforces (the profile's, narrowed to the calibrated travel), rad."""
+        return self._gather("lower")
+
+    @property
     def upper(self) -> np.ndarray:
-        out = np.zeros(len(self.profile.actuators))
-        for g, idx in self.groups:
-            out[idx] = g.upper
-        return out
+        return self._gather("upper")
 
     def close(self) -> None:
         self._stack.close()

@@ -18,7 +18,7 @@ import numpy as np
 from rig import namemaps
 from rig.clip import Clip
 from rig.fk import world_rotations_translations
-from rig.rotation import matrix_to_quat, quat_to_matrix
+from rig.rotation import matrix_to_quat
 from rig.skeleton import Skeleton
 
 from .errors import RetargetError

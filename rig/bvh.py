@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .clip import Clip
-from .errors import RigError
+from .errors import RigError, read_file
 from .rotation import axis_quat, quat_identity, quat_mul, quat_normalize, quat_to_euler
 from .skeleton import Site, Skeleton
 
@@ -119,16 +119,7 @@ def _split_lines(text: str):
 
 def read_bvh(path: str | os.PathLike) -> Clip:
     """Read a BVH file into a :class:`Clip` (file's names and units; rotations as quaternions)."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8", errors="replace")
-    except FileNotFoundError:
-        raise RigError("no such file", path) from None
-    except IsADirectoryError:
-        raise RigError("is a directory, not a BVH file", path) from None
-    except OSError as e:
-        raise RigError(f"cannot read: {e.strerror}", path) from None
-    return parse_bvh(text, path)
+    return parse_bvh(read_file(path, "file"), Path(path))
 
 
 def parse_bvh(text: str, path: str | os.PathLike = "<bvh>") -> Clip:

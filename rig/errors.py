@@ -21,3 +21,16 @@ class RigError(Exception):
         if self.file is not None:
             where = f"{self.file}:{self.line}: " if self.line is not None else f"{self.file}: "
         return where + self.message
+
+
+def read_file(path: str | os.PathLike, what: str = "file", binary: bool = False) -> str | bytes:
+    """The contents of a file, or a RigError that names it and says why it could not be read."""
+    try:
+        with open(path, "rb" if binary else "r", **({} if binary else {"encoding": "utf-8", "errors": "replace"})) as f:
+            return f.read()
+    except FileNotFoundError:
+        raise RigError(f"no such {what}", path) from None
+    except IsADirectoryError:
+        raise RigError(f"is a directory, not a {what}", path) from None
+    except OSError as e:
+        raise RigError(f"cannot read: {e.strerror}", path) from None

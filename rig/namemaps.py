@@ -13,7 +13,7 @@ import tomllib
 from pathlib import Path
 
 from . import hanim
-from .errors import RigError
+from .errors import RigError, read_file
 
 _SIDES = (("Left", "l"), ("Right", "r"))
 
@@ -89,10 +89,7 @@ def detect(names) -> tuple[str, dict[str, str]]:
 def load_map(path: str | os.PathLike) -> dict[str, str]:
     """A user's name map from JSON or TOML: a flat table of file joint name -> H-Anim name."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise RigError("no such name-map file", path) from None
+    text = read_file(path, "name-map file")
     try:
         data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
     except (json.JSONDecodeError, tomllib.TOMLDecodeError) as e:

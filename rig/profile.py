@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import RigError
+from .errors import RigError, read_file
 from .skeleton import Skeleton, humanoid
 
 AXES = {"x": (0, 1.0), "y": (1, 1.0), "z": (2, 1.0), "-x": (0, -1.0), "-y": (1, -1.0), "-z": (2, -1.0)}
@@ -122,12 +122,7 @@ def _line_of(text: str, pattern: str) -> int | None:
 def load_profile(path: str | os.PathLike) -> Profile:
     """Read and check a profile; every problem is a :class:`RigError` naming the file and line."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise RigError("no such profile file", path) from None
-    except OSError as e:
-        raise RigError(f"cannot read profile: {e.strerror}", path) from None
+    text = read_file(path, "profile file")
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:

@@ -8,7 +8,7 @@ import os
 import xml.parsers.expat
 from dataclasses import dataclass, field
 
-from .errors import RigError
+from .errors import RigError, read_file
 
 
 @dataclass
@@ -27,14 +27,7 @@ class Node:
 
 def parse_xml(path: str | os.PathLike) -> Node:
     """Parse a file into :class:`Node` s; a missing file or malformed XML is a RigError with file and line."""
-    try:
-        data = open(path, "rb").read()
-    except FileNotFoundError:
-        raise RigError("no such file", path) from None
-    except IsADirectoryError:
-        raise RigError("is a directory, not an XML file", path) from None
-    except OSError as e:
-        raise RigError(f"cannot read: {e.strerror}", path) from None
+    data = read_file(path, "file", binary=True)
     parser = xml.parsers.expat.ParserCreate()
     stack: list[Node] = []
     root: list[Node] = []
