@@ -143,11 +143,12 @@ class RobotGait:
         notes = []
         tm = self.timing(speed=speed, step_length=step_length, cadence=cadence, t_ds=t_ds)
         probe = det0
+        best = None
         for attempt in range(4):
             # joint speeds scale with cadence at a given step length: slow the stepping, keep the step
             _, _, worst_v = self.limits(self.walker.walk(tm, duration, min(rate, 50.0), probe, path))
             if worst_v[1] <= 0.97:
-                if attempt == 0 or best is None:
+                if best is None:
                     best = self._search(tm, det0, duration, rate, path, balance)
                 _, _, worst_v = self.limits(best[0])
                 if worst_v[1] <= 1.0:
