@@ -9,6 +9,7 @@ import time
 
 from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
+from .wire import wait_until
 from ..errors import BusError
 from .url import bus_for_url
 
@@ -63,11 +64,9 @@ class Serial(SerialBase):
                     raise SerialException("read with no timeout on a simulated bus that has nothing on the way")
                 time.sleep(max(0.0, deadline - now))
                 break
-            wait = nxt - now
-            if deadline is not None:
-                wait = min(wait, deadline - now)
-            if wait > 0:
-                time.sleep(wait)
+            due = nxt if deadline is None else min(nxt, deadline)
+            if due > now:
+                wait_until(due)
             out += bus.read(size - len(out))
         return bytes(out)
 

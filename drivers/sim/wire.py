@@ -6,7 +6,21 @@ soon as it is queued, and the software cost is a deque append.
 """
 from __future__ import annotations
 
+import time
 from collections import deque
+
+#: how long before a due time :func:`wait_until` stops sleeping and spins: time.sleep overshoots by 50-100 us on
+#: a loaded VM, which at 1 Mbaud is 5 to 10 bytes of wire time and would cost a timed bus 10 % of its rate
+SPIN_S = 250e-6
+
+
+def wait_until(due: float, clock=time.perf_counter) -> None:
+    """Block until ``clock()`` reaches ``due`` (s): sleep most of the way, spin the last :data:`SPIN_S`."""
+    left = due - clock()
+    if left > SPIN_S:
+        time.sleep(left - SPIN_S)
+    while clock() < due:
+        pass
 
 
 class Wire:
