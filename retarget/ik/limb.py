@@ -22,6 +22,7 @@ from rig.rotation import matrix_to_quat, quat_to_matrix
 from rig.skeleton import Skeleton
 
 from ..errors import RetargetError
+from . import compiled
 from .fast import ScalarLimb, is_rotation, solve_one
 from .inputs import points, rotation_between, rotations
 from .inputs import targets as targets_of
@@ -33,6 +34,8 @@ from .swivel import choose_swivel, pinned_swivel
 _FREE = (np.full(3, -np.pi), np.full(3, np.pi))
 #: rows solved at a time: large enough to amortise numpy's per-call cost, small enough to stay in cache
 CHUNK = 8192
+#: the backend a Limb gets when none is named: the compiled kernel where numba is installed
+DEFAULT_BACKEND = "numba" if compiled.AVAILABLE else "numpy"
 
 
 @dataclass
@@ -107,12 +110,22 @@ class Limb:
                         middle joint points when the limb bends at mid-range with no twist (knees forward, elbows
                         back), which mirrors between left and right limbs
     side                +1 left, -1 right; default from the name prefix (l_/r_) or the side of the body
-    workers             threads for batches above :data:`CHUNK` targets (numpy releases the GIL in its loops)
+    workers             threads for batches above :data:`CHUNK` targets (numpy and the kernel release the GIL)
+    backend             "numba" (compiled kernel, :mod:`.kernel`; the default where numba is installed) or
+                        "numpy" (the reference implementation); aiming and two-axis joints always use numpy;
+                        default :data:`DEFAULT_BACKEND`
     """
 
     def __init__(self, skeleton: Skeleton, root: str, middle: str, end: str, *, orders=("XZY", "XZY"),
                  root_limits=None, end_limits=None, hinge_limits=None, limits: bool = True, projection=None,
-                 side: float | None = None, workers: int = 1):
+                 side: float | None = None, workers: int = 1, backend: str | None = None):
+        if backend is None:
+            backend = DEFAULT_BACKEND
+        if backend not in ("numba", "numpy"):
+            raise RetargetError(f"backend must be 'numba' or 'numpy', got {backend!r}")
+        if backend == "numba" and not compiled.AVAILABLE:
+            raise RetargetError("backend 'numba' needs the numba package")
+        self.backend = backend
         self.skeleton = skeleton
         self.workers = int(workers)
         self.joints = [skeleton.index(root), skeleton.index(middle), skeleton.index(end)]
@@ -146,6 +159,7 @@ class Limb:
         # the scalar path knows the interval rule only, not the pinned-axis one
         self._fast_ok = self.root_limits.pinned is None and self.end_limits.pinned is None
         self._scalar = None
+        self._compiled = compiled.CompiledLimb(self) if backend == "numba" and self._fast_ok else None
 
     @staticmethod
     def _natural_projection(chain: SRSChain) -> np.ndarray:
@@ -192,6 +206,11 @@ class Limb:
         """
         if swivel is not None and not np.all(np.isfinite(swivel)):
             raise RetargetError("swivel angles contain NaN or infinity")
+        if self._compiled is not None and aim is None and (orientations is not None or self._compiled.position_ok):
+            return self._solve_compiled(targets, orientations, swivel, reference, base)
+        return self._solve_numpy(targets, orientations, aim, axis, swivel, reference, base)
+
+    def _solve_numpy(self, targets, orientations, aim, axis, swivel, reference, base):
         if aim is None and reference is None and base is None and self._fast_ok and np.shape(targets) == (3,):
             t = targets.tolist() if isinstance(targets, np.ndarray) and targets.dtype == float else \
                 [float(x) for x in targets]
@@ -234,6 +253,37 @@ class Limb:
             vals = [getattr(p[1], f) for p in parts]
             fields[f] = None if vals[0] is None else np.concatenate(vals)
         return q, SolveInfo(**fields)
+
+    def _solve_compiled(self, targets, orientations, swivel, reference, base):
+        t = targets_of(targets)
+        single = t.ndim == 1
+        g, goal, oriented, sw, ref = compiled.prepare(self, t.reshape(-1, 3), orientations, swivel, reference, base)
+        n = g.shape[0]
+        cl = self._compiled
+        if self.workers > 1 and n >= 2 * CHUNK:
+            from concurrent.futures import ThreadPoolExecutor
+            step = -(-n // self.workers)
+
+            def part(lo):
+                sl = slice(lo, lo + step)
+                return cl.run(g[sl], None if goal is None else goal[sl], oriented, None if sw is None else sw[sl],
+                              None if ref is None else ref[sl])
+            with ThreadPoolExecutor(self.workers) as ex:
+                parts = list(ex.map(part, range(0, n, step)))
+            out = [np.concatenate(x) for x in zip(*parts)]
+        else:
+            out = cl.run(g, goal, oriented, sw, ref)
+        q, reached, miss, ok, psi, angles, err, ori, redo = out
+        if redo.any():
+            # no feasible swivel on the first hinge angle, or an angle to clip onto a limit: the numpy path's
+            # second-hinge and least-violation machinery, on those rows only
+            idx = np.flatnonzero(redo)
+            qr, ir = self._solve_numpy(g[idx], None if goal is None else goal[idx], None, None,
+                                       None if sw is None else sw[idx], None if ref is None else ref[idx], None)
+            q[idx], reached[idx], miss[idx], ok[idx] = qr, ir.reached, ir.miss, ir.limits_ok
+            psi[idx], angles[idx], err[idx], ori[idx] = ir.swivel, ir.angles, ir.error, ir.orientation_error
+        info = SolveInfo(reached, miss, ok, psi, angles, err, ori)
+        return (q[0], info.squeeze()) if single else (q, info)
 
     def _solve_batch(self, g, orientations, aim, axis, swivel, reference, base):
         pb = self._problem(g, orientations, aim, axis, reference, base)

@@ -60,7 +60,7 @@ class ServoLimb(Limb):
     profile              a loaded rig.profile.Profile (its skeleton gives the limb lengths)
     root, middle, end    H-Anim joint names; the middle joint needs one actuator about +-x (the hinge), the root two
                          or three, the end none to three
-    projection, side, workers   as for :class:`~.limb.Limb`
+    projection, side, workers, backend   as for :class:`~.limb.Limb`
 
     ``solve`` takes the same arguments and returns the same ``(q, info)`` as :meth:`Limb.solve`; ``info.actuators``
     (N, A) holds the servo angles in the order of :attr:`actuator_names` (root's, middle's, end's actuators each
@@ -68,7 +68,7 @@ class ServoLimb(Limb):
     """
 
     def __init__(self, profile: Profile, root: str, middle: str, end: str, *, projection=None,
-                 side: float | None = None, workers: int = 1):
+                 side: float | None = None, workers: int = 1, backend: str | None = None):
         self.profile = profile
         ra, rx = _joint_axes(profile, root, range(2, 4))
         ma, mx = _joint_axes(profile, middle, range(1, 2))
@@ -84,7 +84,8 @@ class ServoLimb(Limb):
         hinge = ma[0]
         hl = (hinge.lower, hinge.upper) if hinge.axis_sign > 0 else (-hinge.upper, -hinge.lower)
         super().__init__(profile.skeleton, root, middle, end, orders=(ro, eo), root_limits=(rlo, rhi),
-                         end_limits=(elo, ehi), hinge_limits=hl, projection=projection, side=side, workers=workers)
+                         end_limits=(elo, ehi), hinge_limits=hl, projection=projection, side=side, workers=workers,
+                         backend=backend)
         self._signs = [np.array([a.axis_sign for a in acts]) for acts in (ra, ma, ea)]
 
     # --- solving -------------------------------------------------------------------------------------------

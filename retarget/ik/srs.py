@@ -29,7 +29,8 @@ _EPS = 1e-12
 
 def _unit(v, fallback):
     """Rows of v normalised; rows shorter than ~1e-12 of the limb scale take ``fallback`` (same shape)."""
-    n = np.sqrt(np.einsum("...i,...i->...", v, v))
+    # summed left to right, as the compiled kernel does (einsum's order is its own)
+    n = np.sqrt(v[..., 0] * v[..., 0] + v[..., 1] * v[..., 1] + v[..., 2] * v[..., 2])
     ok = n > _EPS
     return np.where(ok[..., None], v / np.where(ok, n, 1.0)[..., None], fallback), n
 
@@ -134,8 +135,8 @@ class SRSChain:
         A target on the projection axis leaves no plane to project it into; u then comes from a second axis
         perpendicular to the first (never parallel to n as well)."""
         p, f = self.projection, self.fallback
-        uf, _ = _unit(f - (n @ f)[:, None] * n, np.broadcast_to(f, n.shape))
-        u, _ = _unit(p - (n @ p)[:, None] * n, uf)
+        uf, _ = _unit(f - _dot(n, f)[:, None] * n, np.broadcast_to(f, n.shape))
+        u, _ = _unit(p - _dot(n, p)[:, None] * n, uf)
         return u, self.side * _cross(n, u)
 
     def root_family(self, n, theta):
@@ -147,9 +148,9 @@ class SRSChain:
         Returns A, B, C (N, 3, 3), the circle axes u, v (N, 3) and the frames (a0, b0, c0, w) for :meth:`end_family`.
         """
         p0 = self.end_rest(theta)
-        a0 = p0 / np.sqrt(np.einsum("ni,ni->n", p0, p0))[:, None]
+        a0 = p0 / np.sqrt(p0[:, 0] * p0[:, 0] + p0[:, 1] * p0[:, 1] + p0[:, 2] * p0[:, 2])[:, None]
         d1 = self.d1
-        off = d1 - (a0 @ d1)[:, None] * a0
+        off = d1 - _dot(a0, d1)[:, None] * a0
         # straight limb: the middle joint sits on the side the hinge bends to, e_x x a0 = (0, -a0z, a0y)
         bend = np.stack([np.zeros(len(a0)), -a0[:, 2], a0[:, 1]], axis=-1)
         bend *= self._bend_sign / np.maximum(np.hypot(a0[:, 1], a0[:, 2]), _EPS)[:, None]
@@ -192,6 +193,12 @@ class SRSChain:
         if self.side < 0:
             np.negative(ec, out=ec)
         return ea, eb, ec
+
+
+def _dot(a, v):
+    """Rows of a (N, 3) dotted with one vector v (3,), summed left to right (BLAS's order is its own; the compiled
+    kernel sums this way, and the near-straight limb's frame amplifies the last bit)."""
+    return a[:, 0] * v[0] + a[:, 1] * v[1] + a[:, 2] * v[2]
 
 
 def _cross(a, b):
