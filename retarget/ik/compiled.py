@@ -7,8 +7,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from rig.rotation import matrix_to_quat
-
 from .inputs import points, rotations
 
 try:  # numba is optional: without it every limb uses the numpy path
@@ -27,13 +25,29 @@ class CompiledLimb:
 
     def __init__(self, limb):
         self.limb = limb
-        self.geo, funcs, self.lims = _kernel.pack(limb)
-        self.rows, self.cols, self.wts, self.cnt, self.const, self.e1, self.table1, self.table_both = funcs
-        ang2, v2 = limb.end_limits.best_angles(limb.end_zero[None])
-        self.ang2_zero = np.ascontiguousarray(ang2[0], float)
-        self.q2_zero = np.ascontiguousarray(matrix_to_quat(limb.end_zero), float)
+        self.ci, self.cf, self.cb = _kernel.pack(limb)
+        _, v2 = limb.end_limits.best_angles(limb.end_zero[None])
         # an end rest rotation outside its limits would be rebuilt per row by the numpy path
         self.position_ok = bool(v2[0] <= 0)
+
+        # one target's buffers, reused: a single solve allocates nothing but its results
+        self._g1, self._goal1, self._pref1 = np.zeros((1, 3)), np.zeros((1, 3, 3)), np.zeros(1)
+        self._out1 = (np.zeros((1, 3, 4)), np.zeros(1, np.bool_), np.zeros(1), np.zeros(1, np.bool_), np.zeros(1),
+                      np.zeros((1, 3, 3)), np.zeros(1), np.zeros(1), np.zeros(1, np.bool_))
+
+    def one(self, t, goal, swivel):
+        """One checked target t (3 floats), goal (3, 3) rotation array or None, swivel float or None -> the
+        kernel's outputs for it (each of batch shape (1,), still the reused buffers), or None where the row needs
+        the numpy path."""
+        self._g1[0] = t
+        if goal is not None:
+            self._goal1[0] = goal
+        if swivel is not None:
+            self._pref1[0] = swivel
+        out = self._out1
+        _kernel.solve_rows(self._g1, _NO_GOAL if goal is None else self._goal1, goal is not None,
+                           0 if swivel is None else 1, self._pref1, _NO_REF, self.ci, self.cf, self.cb, *out)
+        return None if out[8][0] else out
 
     def run(self, g, goal, oriented, swivel, ref):
         """Base-frame g (N, 3) C-contiguous; goal (N, 3, 3) or None; swivel (N,) or None; ref (N, 3) or None.
@@ -47,10 +61,8 @@ class CompiledLimb:
         angles = np.empty((n, 3, 3))
         mode = 0 if swivel is None and ref is None else (2 if ref is not None else 1)
         _kernel.solve_rows(g, _NO_GOAL if goal is None else goal, oriented, mode,
-                           _NO_PREF if swivel is None else swivel, _NO_REF if ref is None else ref, self.geo,
-                           self.rows, self.cols, self.wts, self.cnt, self.const, self.e1, self.table1,
-                           self.table_both, self.lims, self.q2_zero, self.ang2_zero, q, reached, miss, limits_ok,
-                           psi, angles, err, ori, redo)
+                           _NO_PREF if swivel is None else swivel, _NO_REF if ref is None else ref, self.ci,
+                           self.cf, self.cb, q, reached, miss, limits_ok, psi, angles, err, ori, redo)
         return q, reached, miss, limits_ok, psi, angles, err, ori, redo
 
 

@@ -18,6 +18,8 @@ import math
 import numba
 import numpy as np
 
+from rig.rotation import matrix_to_quat
+
 TWO_PI = 2.0 * math.pi
 _EPS = 1e-12
 _REPS = 1e-14          # swivel.py's root epsilon
@@ -28,12 +30,18 @@ _NONE = 100.0
 # geometry vector layout (pack's ``geo``)
 _D1, _D2, _K0, _RHO, _PHI, _HLO, _HSPAN, _RMIN, _RMAX, _P, _F, _SIDE, _BEND, _REST = (
     0, 3, 6, 7, 8, 9, 10, 11, 12, 13, 16, 19, 20, 21)
+_LIM1, _LIM2, _Q2, _ANG2, _W = 24, 38, 52, 56, 59
 
 
 def pack(limb):
-    """A Limb's constants as the kernel's arrays: (geo (24,), funcs, limits) where funcs are the root's then the
-    end's limit functions (terms rows/cols/weights (E, 2), counts (E,), constants (E,), joint of each (E,)) and the
-    sign tables; limits the Euler data of both joints."""
+    """A Limb's constants as three flat arrays (few arguments: numba's call costs ~0.2 us per argument).
+
+    ci int64   [E, E_root, table size, term rows (E, 2), term cols (E, 2), term counts (E,)] of the root's then the
+               end's limit functions
+    cf float64 [geometry (24,), root and end Euler limits (14,) each, position-only end quaternion (4,) and
+               angles (3,), term weights (E, 2), constants (E,)]
+    cb bool    [root sign table, both joints' sign table (root bits lowest)]
+    """
     ch = limb.chain
     rest = ch.d1 + ch.d2
     nr = np.linalg.norm(rest)
@@ -55,35 +63,53 @@ def pack(limb):
     e1 = int(sum(1 for o in owner if o == 0))
     # both joints' table, root bits lowest (swivel.joint_table)
     both = (tables[1][:, None] & tables[0][None, :]).ravel()
-    funcs = (np.array(rows, np.int64).reshape(-1, 2), np.array(cols, np.int64).reshape(-1, 2),
-             np.array(wts, np.float64).reshape(-1, 2), np.array(cnt, np.int64), np.array(const, np.float64),
-             e1, tables[0], both)
     lims = []
     for lim in (limb.root_limits, limb.end_limits):
         lims.append(np.concatenate([list(lim.ijk), [lim.s], lim.lower, lim.span, lim.free.astype(float),
                                     [float(lim._wrapped_lower)]]).astype(np.float64))
-    return geo, funcs, np.stack(lims)
+    ang2, _ = limb.end_limits.best_angles(limb.end_zero[None])
+    e = len(cnt)
+    ci = np.array([e, e1, len(tables[0])] + list(np.ravel(rows)) + list(np.ravel(cols)) + cnt, np.int64)
+    cf = np.concatenate([geo, lims[0], lims[1], matrix_to_quat(limb.end_zero), ang2[0], np.ravel(wts),
+                         const]).astype(np.float64)
+    cb = np.concatenate([tables[0], both]).astype(np.bool_)
+    return ci, cf, cb
+
+
+@numba.njit(cache=True, nogil=True, inline="always")
+def _mod(x):
+    """x % 2pi with Python's (and numpy's) result, bit for bit, without fmod where x is within two turns:
+    fmod is exact, and so is x - 2pi for x in [2pi, 4pi) (Sterbenz); below zero Python adds one turn, rounded."""
+    if x >= 0.0:
+        if x < TWO_PI:
+            return x + 0.0          # -0.0 -> +0.0, as numpy gives
+        if x < 2.0 * TWO_PI:
+            return x - TWO_PI
+    elif x > -TWO_PI:
+        return x + TWO_PI
+    return x % TWO_PI
 
 
 @numba.njit(cache=True, nogil=True)
 def _wrap(x):
-    return (x + math.pi) % TWO_PI - math.pi
+    return _mod(x + math.pi) - math.pi
 
 
 @numba.njit(cache=True, nogil=True)
-def _coeffs(k, rows, cols, wts, cnt, const, a, b, c, out_a, out_b, out_c, slot):
-    """Limit function k of M(psi) = a + cos b + sin c into slot ``slot`` of the coefficient arrays."""
+def _coeffs(k, ci, cf, a, b, c, out_a, out_b, out_c):
+    """Limit function k of M(psi) = a + cos b + sin c into slot k of the coefficient arrays."""
+    e = ci[0]
     va = 0.0
     vb = 0.0
     vc = 0.0
-    for t in range(cnt[k]):
-        r, cl, w = rows[k, t], cols[k, t], wts[k, t]
+    for t in range(ci[3 + 4 * e + k]):
+        r, cl, w = ci[3 + 2 * k + t], ci[3 + 2 * e + 2 * k + t], cf[_W + 2 * k + t]
         va += w * b[r, cl]
         vb += w * c[r, cl]
         vc += w * a[r, cl]
-    out_a[slot] = va
-    out_b[slot] = vb
-    out_c[slot] = vc + const[k]
+    out_a[k] = va
+    out_b[k] = vb
+    out_c[k] = vc + cf[_W + 2 * e + k]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -100,11 +126,11 @@ def _key(fa, fb, fc, e, psi):
 
 
 @numba.njit(cache=True, nogil=True)
-def _choose(fa, fb, fc, e, table, has_pref, pref, raw, bits, starts, ends, lengths, prefix, run):
+def _choose(fa, fb, fc, e, table, toff, has_pref, pref, raw, bits, starts, ends, lengths, prefix, run):
     """swivel.choose_swivel for one row: (psi, feasible); psi meaningless when not feasible."""
     if e == 0:
         return (pref if has_pref else 0.0), True
-    if has_pref and table[_key(fa, fb, fc, e, pref)]:
+    if has_pref and table[toff + _key(fa, fb, fc, e, pref)]:
         return pref, True
     nb = 1
     while (1 << nb) < e:   # bit_length(e - 1), at least 1
@@ -170,7 +196,7 @@ def _choose(fa, fb, fc, e, table, has_pref, pref, raw, bits, starts, ends, lengt
     for i in range(m):
         prefix[i] ^= fix
         real = lengths[i] > _ARC
-        feas = table[prefix[i]] and real
+        feas = table[toff + prefix[i]] and real
         breaker = real and not feas
         if breaker:
             whole = False
@@ -214,9 +240,9 @@ def _choose(fa, fb, fc, e, table, has_pref, pref, raw, bits, starts, ends, lengt
 
 
 @numba.njit(cache=True, nogil=True)
-def _angles(m, lim, out):
+def _angles(m, lim, o, out):
     """Limits.best_angles of one matrix: angles into out (3,), returns the violation (0 inside)."""
-    i, j, k, s = int(lim[0]), int(lim[1]), int(lim[2]), lim[3]
+    i, j, k, s = int(lim[o]), int(lim[o + 1]), int(lim[o + 2]), lim[o + 3]
     a = math.atan2(-s * m[j, k], m[k, k])
     b = math.asin(min(max(s * m[i, k], -1.0), 1.0))
     c = math.atan2(-s * m[i, j], m[i, i])
@@ -227,37 +253,37 @@ def _angles(m, lim, out):
         two1 -= TWO_PI
     if two2 >= math.pi:
         two2 -= TWO_PI
-    v1 = _viol(a, 0, lim) + _viol(b, 1, lim) + _viol(c, 2, lim)
-    v2 = _viol(two0, 0, lim) + _viol(two1, 1, lim) + _viol(two2, 2, lim)
+    v1 = _viol(a, 0, lim, o) + _viol(b, 1, lim, o) + _viol(c, 2, lim, o)
+    v2 = _viol(two0, 0, lim, o) + _viol(two1, 1, lim, o) + _viol(two2, 2, lim, o)
     if v2 < v1:
         a, b, c = two0, two1, two2
-    out[0] = _clip(a, 0, lim)
-    out[1] = _clip(b, 1, lim)
-    out[2] = _clip(c, 2, lim)
+    out[0] = _clip(a, 0, lim, o)
+    out[1] = _clip(b, 1, lim, o)
+    out[2] = _clip(c, 2, lim, o)
     return min(v1, v2)
 
 
 @numba.njit(cache=True, nogil=True)
-def _viol(x, p, lim):
-    if lim[10 + p] != 0.0:
+def _viol(x, p, lim, o):
+    if lim[o + 10 + p] != 0.0:
         return 0.0
-    lo, span = lim[4 + p], lim[7 + p]
+    lo, span = lim[o + 4 + p], lim[o + 7 + p]
     rel = x - lo
-    if lim[13] != 0.0:
+    if lim[o + 13] != 0.0:
         if rel < 0:
             rel += TWO_PI
     else:
-        rel %= TWO_PI
+        rel = _mod(rel)
     over = rel - span
     return min(over, TWO_PI - span - over) if over > 0 else 0.0
 
 
 @numba.njit(cache=True, nogil=True)
-def _clip(x, p, lim):
-    if lim[10 + p] != 0.0:
+def _clip(x, p, lim, o):
+    if lim[o + 10 + p] != 0.0:
         return x
-    lo, span = lim[4 + p], lim[7 + p]
-    rel = (x - lo) % TWO_PI
+    lo, span = lim[o + 4 + p], lim[o + 7 + p]
+    rel = _mod(x - lo)
     over = rel - span
     if over > 0:
         rel = span if over < TWO_PI - span - over else 0.0
@@ -294,20 +320,21 @@ def _quat(m, q):
 
 
 @numba.njit(cache=True, nogil=True)
-def solve_rows(g, goal, oriented, mode, pref, ref, geo, rows, cols, wts, cnt, const, e1, table1, table_both,
-               lims, q2_zero, ang2_zero, q, reached, miss, limits_ok, psi_out, angles, err, ori, redo):
+def solve_rows(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, limits_ok, psi_out, angles, err, ori,
+               redo):
     """Solve N targets g (N, 3), base frame.
 
     goal (N, 3, 3) end orientations, or (0, 3, 3) for position only; oriented: report the orientation error
     mode 0 free swivel, 1 requested swivel pref (N,), 2 reference middle-joint points ref (N, 3)
-    q2_zero, ang2_zero: the position-only end rotation's quaternion and angles (the same for every target)
+    ci, cf, cb: the limb's constants (:func:`pack`)
     Outputs as Limb.solve's (q (N, 3, 4), then SolveInfo's fields); redo (N,) marks rows left to the numpy path.
     """
     n = g.shape[0]
     has_goal = goal.shape[0] > 0
-    e_all = rows.shape[0]
+    geo = cf
+    e_all, e1 = ci[0], ci[1]
     e = e_all if has_goal else e1
-    table = table_both if has_goal else table1
+    toff = ci[2] if has_goal else 0
     raw = np.empty(2 * max(e_all, 1))
     bits = raw.view(np.int64)
     starts = np.empty_like(raw)
@@ -360,8 +387,8 @@ def solve_rows(g, goal, oriented, mode, pref, ref, geo, rows, cols, wts, cnt, co
             if hspan >= TWO_PI:
                 theta = _wrap(phi + wh)
             else:
-                r1 = (phi + wh - hlo) % TWO_PI
-                r2 = (phi - wh - hlo) % TWO_PI
+                r1 = _mod(phi + wh - hlo)
+                r2 = _mod(phi - wh - hlo)
                 o1 = max(r1 - hspan, 0.0)
                 o1 = min(o1, TWO_PI - r1 if o1 > 0 else 0.0)
                 o2 = max(r2 - hspan, 0.0)
@@ -414,7 +441,7 @@ def solve_rows(g, goal, oriented, mode, pref, ref, geo, rows, cols, wts, cnt, co
                 B[i, jj] = u[i] * b0[jj] + w[i] * c0[jj]
                 C[i, jj] = side * (w[i] * b0[jj] - u[i] * c0[jj])
         for k in range(e1):
-            _coeffs(k, rows, cols, wts, cnt, const, A, B, C, fa, fb, fc, k)
+            _coeffs(k, ci, cf, A, B, C, fa, fb, fc)
         if has_goal:
             for x, out in ((a0, ra), (b0, rb), (c0, rc)):
                 out[0] = x[0]
@@ -429,7 +456,7 @@ def solve_rows(g, goal, oriented, mode, pref, ref, geo, rows, cols, wts, cnt, co
                     EB[i, jj] = rb[i] * gu[jj] + rc[i] * gw[jj]
                     EC[i, jj] = side * (rb[i] * gw[jj] - rc[i] * gu[jj])
             for k in range(e1, e_all):
-                _coeffs(k, rows, cols, wts, cnt, const, EA, EB, EC, fa, fb, fc, k)
+                _coeffs(k, ci, cf, EA, EB, EC, fa, fb, fc)
         has_pref = mode != 0
         pr = 0.0
         if mode == 1:
@@ -438,7 +465,7 @@ def solve_rows(g, goal, oriented, mode, pref, ref, geo, rows, cols, wts, cnt, co
             pr = math.atan2(ref[row, 0] * v0 + ref[row, 1] * v1 + ref[row, 2] * v2,
                             ref[row, 0] * u[0] + ref[row, 1] * u[1] + ref[row, 2] * u[2])
             pr = _wrap(pr)
-        psi, feasible = _choose(fa, fb, fc, e, table, has_pref, pr, raw, bits, starts, ends, lengths, prefix, run)
+        psi, feasible = _choose(fa, fb, fc, e, cb, toff, has_pref, pr, raw, bits, starts, ends, lengths, prefix, run)
         if not feasible:
             redo[row] = True
             continue
@@ -446,7 +473,7 @@ def solve_rows(g, goal, oriented, mode, pref, ref, geo, rows, cols, wts, cnt, co
         for i in range(3):
             for jj in range(3):
                 R1[i, jj] = A[i, jj] + cp * B[i, jj] + sp * C[i, jj]
-        v1v = _angles(R1, lims[0], ang)
+        v1v = _angles(R1, cf, _LIM1, ang)
         if v1v > 0:
             redo[row] = True
             continue
@@ -455,16 +482,16 @@ def solve_rows(g, goal, oriented, mode, pref, ref, geo, rows, cols, wts, cnt, co
             for i in range(3):
                 for jj in range(3):
                     R2[i, jj] = EA[i, jj] + cp * EB[i, jj] + sp * EC[i, jj]
-            if _angles(R2, lims[1], ang) > 0:
+            if _angles(R2, cf, _LIM2, ang) > 0:
                 redo[row] = True
                 continue
             angles[row, 2, 0], angles[row, 2, 1], angles[row, 2, 2] = ang[0], ang[1], ang[2]
             _quat(R2, q[row, 2])
         else:
             for jj in range(3):
-                angles[row, 2, jj] = ang2_zero[jj]
-                q[row, 2, jj] = q2_zero[jj]
-            q[row, 2, 3] = q2_zero[3]
+                angles[row, 2, jj] = cf[_ANG2 + jj]
+                q[row, 2, jj] = cf[_Q2 + jj]
+            q[row, 2, 3] = cf[_Q2 + 3]
         redo[row] = False
         _quat(R1, q[row, 0])
         q[row, 1, 0], q[row, 1, 1], q[row, 1, 2], q[row, 1, 3] = math.cos(0.5 * theta), math.sin(0.5 * theta), 0.0, 0.0

@@ -207,6 +207,10 @@ class Limb:
         if swivel is not None and not np.all(np.isfinite(swivel)):
             raise RetargetError("swivel angles contain NaN or infinity")
         if self._compiled is not None and aim is None and (orientations is not None or self._compiled.position_ok):
+            if reference is None and base is None and np.shape(targets) == (3,):
+                out = self._solve_one_compiled(targets, orientations, swivel)
+                if out is not None:
+                    return out
             return self._solve_compiled(targets, orientations, swivel, reference, base)
         return self._solve_numpy(targets, orientations, aim, axis, swivel, reference, base)
 
@@ -253,6 +257,33 @@ class Limb:
             vals = [getattr(p[1], f) for p in parts]
             fields[f] = None if vals[0] is None else np.concatenate(vals)
         return q, SolveInfo(**fields)
+
+    def _solve_one_compiled(self, targets, orientations, swivel):
+        """One target on the kernel with as little Python around it as the checks allow; None: take the
+        general path (it also explains bad input)."""
+        t = targets.tolist() if isinstance(targets, np.ndarray) and targets.dtype == float else \
+            [float(x) for x in targets]
+        if not all(map(math.isfinite, t)):
+            return None
+        goal = None
+        if orientations is not None:
+            o = np.asarray(orientations, float)
+            if o.shape == (4,):
+                if not (np.isfinite(o).all() and o @ o > 1e-24):
+                    return None
+                o = quat_to_matrix(o)
+            if o.shape != (3, 3) or not is_rotation(o.tolist()):
+                return None
+            goal = o
+        if swivel is not None:
+            if np.ndim(swivel) != 0:
+                return None
+            swivel = float(swivel)
+        out = self._compiled.one(t, goal, swivel)
+        if out is None:
+            return None
+        q, reached, miss, ok, psi, angles, err, ori, _ = out
+        return q[0].copy(), SolveInfo(reached[0], miss[0], ok[0], psi[0], angles[0].copy(), err[0], ori[0])
 
     def _solve_compiled(self, targets, orientations, swivel, reference, base):
         t = targets_of(targets)
