@@ -2,6 +2,10 @@
 
     .venv/bin/python benchmarks/ik.py [--n 100000] [--ikpy 100]
 
+Both backends run in the same process: "batch"/"single" are the default Limb (the numba kernel), "numpy_reference"
+the numpy path on the same targets. The first numba call of a fresh machine compiles the kernel (~10 s, cached on
+disk afterwards); it is warmed before any timing.
+
 Targets are end positions (and orientations) of random poses within the skeleton's joint limits, so every one is
 reachable and feasible and both solvers are asked the same questions. The baseline is ikpy's
 ``Chain.inverse_kinematics`` (numerical optimisation) on a chain with the same segments, axes and bounds.
@@ -85,48 +89,58 @@ def main():
     args = ap.parse_args()
     rng = np.random.default_rng(0)
     sk = humanoid(1)
-    limb = Limb(sk, "l_hip", "l_knee", "l_talocrural")
-    free = Limb(sk, "l_hip", "l_knee", "l_talocrural", limits=False)
+    limb = Limb(sk, "l_hip", "l_knee", "l_talocrural", backend="numba")
+    free = Limb(sk, "l_hip", "l_knee", "l_talocrural", limits=False, backend="numba")
+    npl = Limb(sk, "l_hip", "l_knee", "l_talocrural", backend="numpy")
+    npfree = Limb(sk, "l_hip", "l_knee", "l_talocrural", limits=False, backend="numpy")
     x, g, q0 = random_poses(limb, args.n, rng, with_q=True)
     knee = limb.middle(q0)
+    import numba
     out = {"machine": {"nproc": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
+                       "numba": numba.__version__,
                        "platform": platform.platform(), "load_average_at_start": os.getloadavg()},
-           "chain": "H-Anim LOA1 left leg (l_hip XZY, l_knee x, l_talocrural XZY), skeleton limits", "batch": {}}
+           "chain": "H-Anim LOA1 left leg (l_hip XZY, l_knee x, l_talocrural XZY), skeleton limits", "batch": {},
+           "numpy_reference": {"batch": {}, "single": {}}}
 
     # free swivel (middle of the longest feasible run: every target builds its arcs), then the reference-knee mode
     # the walk generator uses (the knee of the pose the target came from: the request is feasible and accepted)
-    for label, lb, gg, ref in (("position", limb, None, None), ("position_orientation", limb, g, None),
-                               ("position_no_limits", free, None, None),
-                               ("position_orientation_no_limits", free, g, None),
-                               ("position_reference_knee", limb, None, knee),
-                               ("position_orientation_reference_knee", limb, g, knee)):
-        lb.solve(x[:1000], None if gg is None else gg[:1000], reference=None if ref is None else ref[:1000])
-        t = best_of(lambda: lb.solve(x, gg, reference=ref))
-        q, info = lb.solve(x, gg, reference=ref)
-        err = np.linalg.norm(lb.forward(q) - x, axis=1)
-        out["batch"][label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t, "accuracy": accuracy(err),
-                               "all_ok": bool(np.all(info.ok))}
-        if ref is not None:
-            out["batch"][label]["knee_error_max_m"] = float(np.abs(lb.middle(q) - ref).max())
+    for label, (lb, nb), gg, ref in (("position", (limb, npl), None, None),
+                                     ("position_orientation", (limb, npl), g, None),
+                                     ("position_no_limits", (free, npfree), None, None),
+                                     ("position_orientation_no_limits", (free, npfree), g, None),
+                                     ("position_reference_knee", (limb, npl), None, knee),
+                                     ("position_orientation_reference_knee", (limb, npl), g, knee)):
+        for b, dest in ((lb, out["batch"]), (nb, out["numpy_reference"]["batch"])):
+            b.solve(x[:1000], None if gg is None else gg[:1000], reference=None if ref is None else ref[:1000])
+            t = best_of(lambda: b.solve(x, gg, reference=ref))
+            q, info = b.solve(x, gg, reference=ref)
+            err = np.linalg.norm(b.forward(q) - x, axis=1)
+            dest[label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t, "accuracy": accuracy(err),
+                           "all_ok": bool(np.all(info.ok))}
+            if ref is not None:
+                dest[label]["knee_error_max_m"] = float(np.abs(b.middle(q) - ref).max())
+        qn = npl.solve(x, gg, reference=ref)[0] if lb is limb else npfree.solve(x, gg, reference=ref)[0]
+        out["batch"][label]["max_abs_diff_vs_numpy_q"] = float(np.abs(lb.solve(x, gg, reference=ref)[0] - qn).max())
 
     # the same free-swivel batches on two threads (numpy releases the GIL in its loops; the machine's two cores are
     # shared with whatever else runs, so this shows the headroom, not a guaranteed gain)
-    two = Limb(sk, "l_hip", "l_knee", "l_talocrural", workers=2)
-    for label, gg in (("position_2_threads", None), ("position_orientation_2_threads", g)):
-        t = best_of(lambda: two.solve(x, gg))
-        out["batch"][label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t}
+    for backend, dest in (("numba", out["batch"]), ("numpy", out["numpy_reference"]["batch"])):
+        two = Limb(sk, "l_hip", "l_knee", "l_talocrural", workers=2, backend=backend)
+        for label, gg in (("position_2_threads", None), ("position_orientation_2_threads", g)):
+            t = best_of(lambda: two.solve(x, gg))
+            dest[label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t}
 
     # where a batch's time goes: ns per target of each stage, one cache-sized chunk
     stages = {}
     for label, gg in (("position", None), ("position_orientation", g)):
         m = 8192
-        pb = limb._problem(x[:m], None if gg is None else gg[:m], None, None, None, None)
-        psi, feas = limb._choose(pb, None)
+        pb = npl._problem(x[:m], None if gg is None else gg[:m], None, None, None, None)
+        psi, feas = npl._choose(pb, None)
         stages[label] = {name: 1e9 * best_of(f, 7) / m for name, f in (
-            ("setup_families", lambda: limb._problem(x[:m], None if gg is None else gg[:m], None, None, None, None)),
-            ("swivel_intervals", lambda: limb._choose(pb, None)),
-            ("finish_angles_quaternions_errors", lambda: limb._finish(pb, psi, feas)))}
-    out["stages_ns_per_target_chunk_8192"] = stages
+            ("setup_families", lambda: npl._problem(x[:m], None if gg is None else gg[:m], None, None, None, None)),
+            ("swivel_intervals", lambda: npl._choose(pb, None)),
+            ("finish_angles_quaternions_errors", lambda: npl._finish(pb, psi, feas)))}
+    out["numpy_reference"]["stages_ns_per_target_chunk_8192"] = stages
 
     # the 6-DOF servo leg of the shipped simulated humanoid (hip yaw/roll/pitch, knee, ankle pitch/roll)
     from rig.profile import load_profile
@@ -146,15 +160,16 @@ def main():
 
     single = {}
     k = min(args.single, args.n)
-    for label, gg in (("position", None), ("position_orientation", g)):
-        def run():
-            for i in range(k):
-                limb.solve(x[i], None if gg is None else gg[i])
-        run()
-        t = best_of(run) / k
-        err = [np.linalg.norm(limb.forward(limb.solve(x[i], None if gg is None else gg[i])[0]) - x[i])
-               for i in range(200)]
-        single[label] = {"seconds_per_solve": t, "accuracy": accuracy(err)}
+    for lb, dest in ((limb, single), (npl, out["numpy_reference"]["single"])):
+        for label, gg in (("position", None), ("position_orientation", g)):
+            def run():
+                for i in range(k):
+                    lb.solve(x[i], None if gg is None else gg[i])
+            run()
+            t = best_of(run) / k
+            err = [np.linalg.norm(lb.forward(lb.solve(x[i], None if gg is None else gg[i])[0]) - x[i])
+                   for i in range(200)]
+            dest[label] = {"seconds_per_solve": t, "accuracy": accuracy(err)}
     out["single"] = single
 
     chain = ikpy_chain(limb)
@@ -184,11 +199,20 @@ def main():
     out["ratio"].update({
         f"batch_{lab}_speedup_vs_ikpy": ref[lab]["seconds_per_solve"] * out["batch"][lab]["solves_per_s"]
         for lab in ("position", "position_orientation")})
+    npr = out["numpy_reference"]
+    out["ratio"].update({
+        **{f"numpy_single_{lab}_speedup_vs_ikpy": ref[lab]["seconds_per_solve"] / npr["single"][lab]["seconds_per_solve"]
+           for lab in ("position", "position_orientation")},
+        **{f"numba_vs_numpy_batch_{lab}": out["batch"][lab]["solves_per_s"] / npr["batch"][lab]["solves_per_s"]
+           for lab in ("position", "position_orientation", "position_2_threads", "position_orientation_2_threads")},
+        **{f"numba_vs_numpy_single_{lab}": npr["single"][lab]["seconds_per_solve"] / single[lab]["seconds_per_solve"]
+           for lab in ("position", "position_orientation")}})
     # issue 4's goals
     goals = {"batch_solves_per_s": 2e6, "single_speedup_vs_ikpy": 500.0}
     out["goals"] = {**goals, "met": {
         **{f"batch_{lab}": out["batch"][lab]["solves_per_s"] >= goals["batch_solves_per_s"]
-           for lab in ("position", "position_orientation", "position_no_limits")},
+           for lab in ("position", "position_orientation", "position_no_limits", "position_2_threads",
+                       "position_orientation_2_threads")},
         **{f"single_{lab}": out["ratio"][f"single_{lab}_speedup_vs_ikpy"] >= goals["single_speedup_vs_ikpy"]
            for lab in ("position", "position_orientation")}}}
     out["machine"]["load_average_at_end"] = os.getloadavg()

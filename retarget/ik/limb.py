@@ -159,7 +159,10 @@ class Limb:
         # the scalar path knows the interval rule only, not the pinned-axis one
         self._fast_ok = self.root_limits.pinned is None and self.end_limits.pinned is None
         self._scalar = None
-        self._compiled = compiled.CompiledLimb(self) if backend == "numba" and self._fast_ok else None
+        # the kernel knows the interval rule only: a pinned root always needs numpy, a pinned end only where it
+        # moves with the swivel (with an orientation)
+        self._compiled = compiled.CompiledLimb(self) if backend == "numba" and self.root_limits.pinned is None \
+            else None
 
     @staticmethod
     def _natural_projection(chain: SRSChain) -> np.ndarray:
@@ -206,7 +209,8 @@ class Limb:
         """
         if swivel is not None and not np.all(np.isfinite(swivel)):
             raise RetargetError("swivel angles contain NaN or infinity")
-        if self._compiled is not None and aim is None and (orientations is not None or self._compiled.position_ok):
+        if self._compiled is not None and aim is None and (self._compiled.position_ok if orientations is None
+                                                           else self.end_limits.pinned is None):
             if reference is None and base is None and np.shape(targets) == (3,):
                 out = self._solve_one_compiled(targets, orientations, swivel)
                 if out is not None:

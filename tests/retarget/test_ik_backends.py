@@ -59,10 +59,14 @@ def test_single_targets_agree_and_bad_backend_is_refused():
 def test_servo_limbs_take_the_backend_too():
     from pathlib import Path
     from rig.profile import load_profile
-    prof = load_profile(Path(__file__).resolve().parents[2] / "profiles" / "sim_humanoid.toml")
-    a = ServoLimb(prof, "l_shoulder", "l_elbow", "l_wrist", backend="numpy")
-    b = ServoLimb(prof, "l_shoulder", "l_elbow", "l_wrist", backend="numba")
-    x = np.random.default_rng(2).uniform(-0.3, 0.3, (500, 3))
+    # the puppet arm: three shoulder servos, the elbow, two wrist servos (the wrist's pin only matters with an
+    # orientation, so position solves run on the kernel)
+    prof = load_profile(Path(__file__).resolve().parents[2] / "profiles" / "sim_puppet_arm.toml")
+    a = ServoLimb(prof, "l_shoulder", "l_elbow", "l_radiocarpal", backend="numpy")
+    b = ServoLimb(prof, "l_shoulder", "l_elbow", "l_radiocarpal", backend="numba")
+    assert b.backend == "numba" and b._compiled is not None
+    x = np.random.default_rng(2).uniform(-1.2, 1.2, (5000, 3)) * a.reach[1]
     (qa, ia), (qb, ib) = a.solve(x), b.solve(x)
+    assert 0 < ia.limits_ok.mean() and 0 < ia.reached.mean() < 1
     assert np.abs(qa - qb).max() < 1e-12 and np.array_equal(ia.limits_ok, ib.limits_ok)
     assert np.abs(ia.actuators - ib.actuators).max() < 1e-12
