@@ -136,26 +136,32 @@ def _choose(fa, fb, fc, e, table, toff, has_pref, pref, raw, bits, starts, ends,
     while (1 << nb) < e:   # bit_length(e - 1), at least 1
         nb += 1
     mask = (1 << nb) - 1
-    m = 2 * e
+    # only the real roots are kept: numpy's stand-ins for missing ones sort last and make empty arcs that neither
+    # break nor extend a run (and leave the last run sum as it is), so dropping them changes no result
+    m = 0
     for i in range(e):
         r = math.sqrt(fa[i] * fa[i] + fb[i] * fb[i])
         ratio = -fc[i] / max(r, _REPS)
         if r <= _REPS or abs(ratio) > 1.0:
-            hi = _NONE + _SHIFT
-            lo = _NONE + _SHIFT
-        else:
-            w = math.acos(min(max(ratio, -1.0), 1.0))
-            d = math.atan2(fb[i], fa[i]) + _SHIFT
-            hi = d + w
-            lo = d - w
-            if hi > _SHIFT + math.pi:
-                hi -= TWO_PI
-            if lo < _SHIFT - math.pi:
-                lo += TWO_PI
-        raw[i] = hi
-        raw[e + i] = lo
-    for i in range(m):
-        bits[i] = (bits[i] & ~mask) | (i % e)
+            continue
+        w = math.acos(min(max(ratio, -1.0), 1.0))
+        d = math.atan2(fb[i], fa[i]) + _SHIFT
+        hi = d + w
+        lo = d - w
+        if hi > _SHIFT + math.pi:
+            hi -= TWO_PI
+        if lo < _SHIFT - math.pi:
+            lo += TWO_PI
+        raw[m] = hi
+        bits[m] = (bits[m] & ~mask) | i
+        raw[m + 1] = lo
+        bits[m + 1] = (bits[m + 1] & ~mask) | i
+        m += 2
+    if m == 0:
+        # one arc, the whole turn, read at psi = 0
+        if table[toff + _key(fa, fb, fc, e, 0.0)]:
+            return (pref if has_pref else 0.0), True
+        return 0.0, False
     # insertion sort of the tagged bit patterns (positive floats sort as their bits)
     for i in range(1, m):
         x = bits[i]
