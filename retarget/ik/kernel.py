@@ -95,7 +95,7 @@ def _wrap(x):
     return _mod(x + math.pi) - math.pi
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _coeffs(k, ci, cf, a, b, c, out_a, out_b, out_c):
     """Limit function k of M(psi) = a + cos b + sin c into slot k of the coefficient arrays."""
     e = ci[0]
@@ -112,7 +112,7 @@ def _coeffs(k, ci, cf, a, b, c, out_a, out_b, out_c):
     out_c[k] = vc + cf[_W + 2 * e + k]
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _key(fa, fb, fc, e, psi):
     c, s = math.cos(psi), math.sin(psi)
     key = 0
@@ -269,7 +269,7 @@ def _angles(m, lim, o, out):
     return min(v1, v2)
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _viol(x, p, lim, o):
     if lim[o + 10 + p] != 0.0:
         return 0.0
@@ -284,7 +284,7 @@ def _viol(x, p, lim, o):
     return min(over, TWO_PI - span - over) if over > 0 else 0.0
 
 
-@numba.njit(cache=True, nogil=True)
+@numba.njit(cache=True, nogil=True, inline="always")
 def _clip(x, p, lim, o):
     if lim[o + 10 + p] != 0.0:
         return x
