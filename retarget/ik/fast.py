@@ -1,4 +1,5 @@
-"""The single-target fast path: the same closed form and swivel rule as the batch solver, in scalar math.
+"""The numpy backend's single-target fast path: the same closed form and swivel rule as the batch solver, in
+scalar math (the numba backend sends single targets to its kernel instead).
 
 numpy spends about a microsecond on every call whatever the array size, and one batched solve makes a few hundred
 calls, so one target through the batch path costs about a millisecond. Here every step is a handful of floats and
