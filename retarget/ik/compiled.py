@@ -5,6 +5,8 @@ two-axis (pinned) joints stay on the numpy path entirely (see :class:`~.limb.Lim
 """
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 
 from .inputs import points, rotations
@@ -31,23 +33,27 @@ class CompiledLimb:
         self.position_ok = bool(v2[0] <= 0)
 
         # one target's buffers, reused: a single solve allocates nothing but its results
+        self._lock = threading.Lock()
         self._g1, self._goal1, self._pref1 = np.zeros((1, 3)), np.zeros((1, 3, 3)), np.zeros(1)
         self._out1 = (np.zeros((1, 3, 4)), np.zeros(1, np.bool_), np.zeros(1), np.zeros(1, np.bool_), np.zeros(1),
                       np.zeros((1, 3, 3)), np.zeros(1), np.zeros(1), np.zeros(1, np.bool_))
 
     def one(self, t, goal, swivel):
-        """One checked target t (3 floats), goal (3, 3) rotation array or None, swivel float or None -> the
-        kernel's outputs for it (each of batch shape (1,), still the reused buffers), or None where the row needs
-        the numpy path."""
-        self._g1[0] = t
-        if goal is not None:
-            self._goal1[0] = goal
-        if swivel is not None:
-            self._pref1[0] = swivel
-        out = self._out1
-        _kernel.solve_rows(self._g1, _NO_GOAL if goal is None else self._goal1, goal is not None,
-                           0 if swivel is None else 1, self._pref1, _NO_REF, self.ci, self.cf, self.cb, *out)
-        return None if out[8][0] else out
+        """One checked target t (3 floats), goal (3, 3) rotation array or None, swivel float or None ->
+        (q (3, 4), reached, miss, limits_ok, psi, angles (3, 3), err, ori) as fresh values, or None where the row
+        needs the numpy path. The buffers are shared, so a lock keeps concurrent single solves apart."""
+        with self._lock:
+            self._g1[0] = t
+            if goal is not None:
+                self._goal1[0] = goal
+            if swivel is not None:
+                self._pref1[0] = swivel
+            q, reached, miss, ok, psi, angles, err, ori, redo = out = self._out1
+            _kernel.solve_rows(self._g1, _NO_GOAL if goal is None else self._goal1, goal is not None,
+                               0 if swivel is None else 1, self._pref1, _NO_REF, self.ci, self.cf, self.cb, *out)
+            if redo[0]:
+                return None
+            return q[0].copy(), reached[0], miss[0], ok[0], psi[0], angles[0].copy(), err[0], ori[0]
 
     def run(self, g, goal, oriented, swivel, ref):
         """Base-frame g (N, 3) C-contiguous; goal (N, 3, 3) or None; swivel (N,) or None; ref (N, 3) or None.

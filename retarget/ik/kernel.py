@@ -326,6 +326,20 @@ def _quat(m, q):
 
 
 @numba.njit(cache=True, nogil=True)
+def _is_rotation(m, row):
+    """inputs.rotations' check of goal row ``row``: orthonormal to 1e-6 and determinant positive (NaN fails)."""
+    for i in range(3):
+        for j in range(3):
+            d = m[row, 0, i] * m[row, 0, j] + m[row, 1, i] * m[row, 1, j] + m[row, 2, i] * m[row, 2, j]
+            if not abs(d - (1.0 if i == j else 0.0)) <= 1e-6:
+                return False
+    det = (m[row, 0, 0] * (m[row, 1, 1] * m[row, 2, 2] - m[row, 1, 2] * m[row, 2, 1])
+           - m[row, 0, 1] * (m[row, 1, 0] * m[row, 2, 2] - m[row, 1, 2] * m[row, 2, 0])
+           + m[row, 0, 2] * (m[row, 1, 0] * m[row, 2, 1] - m[row, 1, 1] * m[row, 2, 0]))
+    return det >= 0
+
+
+@numba.njit(cache=True, nogil=True)
 def solve_rows(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, limits_ok, psi_out, angles, err, ori,
                redo):
     """Solve N targets g (N, 3), base frame.
@@ -377,6 +391,9 @@ def solve_rows(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss,
     rmin, rmax = geo[_RMIN], geo[_RMAX]
     rho, k0, phi, hlo, hspan = geo[_RHO], geo[_K0], geo[_PHI], geo[_HLO], geo[_HSPAN]
     for row in range(n):
+        if has_goal and not _is_rotation(goal, row):
+            redo[row] = True     # the numpy path's input check explains what is wrong with it
+            continue
         gx, gy, gz = g[row, 0], g[row, 1], g[row, 2]
         dist = math.sqrt(gx * gx + gy * gy + gz * gz)
         if dist > _EPS:

@@ -276,18 +276,15 @@ class Limb:
                 if not (np.isfinite(o).all() and o @ o > 1e-24):
                     return None
                 o = quat_to_matrix(o)
-            if o.shape != (3, 3) or not is_rotation(o.tolist()):
+            if o.shape != (3, 3):
                 return None
-            goal = o
+            goal = o          # the kernel checks it is a rotation (else the general path explains)
         if swivel is not None:
             if np.ndim(swivel) != 0:
                 return None
             swivel = float(swivel)
         out = self._compiled.one(t, goal, swivel)
-        if out is None:
-            return None
-        q, reached, miss, ok, psi, angles, err, ori, _ = out
-        return q[0].copy(), SolveInfo(reached[0], miss[0], ok[0], psi[0], angles[0].copy(), err[0], ori[0])
+        return None if out is None else (out[0], SolveInfo(*out[1:]))
 
     def _solve_compiled(self, targets, orientations, swivel, reference, base):
         t = targets_of(targets)
