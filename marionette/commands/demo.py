@@ -104,13 +104,13 @@ def demo(out: Path = typer.Option(Path("out"), "--out", help="Folder for the fil
     say(f"    loop {stats.rate_hz:.1f} Hz (p99 period {stats.period_p99_ms:.1f} ms, {stats.overruns} late ticks), "
         f"tracking error median {summary['tracking_error_rad']['median']:.4f} rad; servos left {hum.safe_state}")
     if render:
-        from .view import render_command
+        from .view import render_file
 
         preview = servo_clip.resample(20.0)
         write_bvh(preview, out / "demo_preview.bvh")
         say("5/5 rendering the servos' recorded motion (headless EGL)")
-        render_command(clip_path=str(out / "demo_preview.bvh"), out=str(out / "demo.gif"), size="480x360",
-                       skin="default", frames=None, method="lbs", layers="skin,skeleton,trajectories", fps=20.0)
+        say("    " + render_file(str(out / "demo_preview.bvh"), str(out / "demo.gif"), size="480x360",
+                                layers="skin,skeleton,trajectories", fps=20.0))
         summary["files"].append(str(out / "demo.gif"))
     else:
         say("5/5 rendering skipped (--no-render)")

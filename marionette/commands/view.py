@@ -109,6 +109,15 @@ def render_command(
     view: str = typer.Option("three-quarter", help="camera: three-quarter, front, side or back"),
 ):
     """Render a clip's skinned body offscreen (EGL; no display needed) to PNG, GIF or MP4."""
+    typer.echo(render_file(clip_path, out, size=size, skin=skin, frames=frames, method=method, layers=layers, fps=fps,
+                           view=view))
+
+
+def render_file(clip_path: str, out: str, *, size: str = "640x480", skin: str = "default", frames: str | None = None,
+                method: str = "lbs", layers: str = "skin,skeleton,trajectories,muscles", fps: float | None = None,
+                view: str = "three-quarter") -> str:
+    """What `marionette render` does, callable from other commands with plain arguments; returns the line that
+    says what was written."""
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
     from viewer.context import renderer_string
@@ -148,8 +157,8 @@ def render_command(
                 w.write(r.render(state, cam))
                 bar.advance(task)
         where = w.written[0] if len(w.written) == 1 else f"{w.written[0]} .. {w.written[-1].name}"
-        typer.echo(f"wrote {where}: {len(sel)} frame(s) {wh[0]}x{wh[1]}, {len(body.vertices)}-vertex skin, "
-                   f"{method}, {renderer_string(r.ctx)}")
+        return (f"wrote {where}: {len(sel)} frame(s) {wh[0]}x{wh[1]}, {len(body.vertices)}-vertex skin, "
+                f"{method}, {renderer_string(r.ctx)}")
     finally:
         r.release()
 
