@@ -24,11 +24,10 @@ from __future__ import annotations
 import numpy as np
 
 from rig.profile import AXES, Profile
-from rig.rotation import matrix_to_quat, quat_to_matrix
+from rig.rotation import axis_matrix, matrix_to_quat, quat_to_matrix
 
 from ..errors import RetargetError
 from .limb import Limb
-from .spherical import _axis_matrix
 
 _LETTERS = "XYZ"
 
@@ -112,7 +111,7 @@ class ServoLimb(Limb):
         for axes, sign in zip(self._axes, self._signs):
             m = np.broadcast_to(np.eye(3), (x.shape[0], 3, 3))
             for k, s in zip(axes, sign):
-                m = m @ _axis_matrix(k, s * x[:, col])
+                m = m @ axis_matrix(k, s * x[:, col])
                 col += 1
             mats.append(m)
         q = matrix_to_quat(np.stack(mats, axis=1))

@@ -17,6 +17,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rig.rotation import axis_matrix
+
 from ..errors import RetargetError
 
 TWO_PI = 2.0 * np.pi
@@ -138,7 +140,7 @@ class SphericalLimits:
         """Angles (..., 3) in this order -> rotation matrices (..., 3, 3)."""
         out = None
         for pos, axis in enumerate(self.ijk):
-            r = _axis_matrix(axis, ang[..., pos])
+            r = axis_matrix(axis, ang[..., pos])
             out = r if out is None else out @ r
         return out
 
@@ -221,15 +223,3 @@ class SphericalLimits:
             cells[int(key)] = (bool(np.mean(ok1[sel]) > 0.5), bool(np.mean(ok2[sel]) > 0.5))
         return cells
 
-
-def _axis_matrix(axis: int, angle):
-    angle = np.asarray(angle, float)
-    c, s = np.cos(angle), np.sin(angle)
-    m = np.zeros(angle.shape + (3, 3))
-    i, j = [(1, 2), (2, 0), (0, 1)][axis]
-    m[..., axis, axis] = 1.0
-    m[..., i, i] = c
-    m[..., j, j] = c
-    m[..., i, j] = -s
-    m[..., j, i] = s
-    return m
