@@ -9,14 +9,6 @@ from drivers.codec import dynamixel2 as dx
 from drivers.sim import Faults, SimBus
 
 
-class Clock:
-    def __init__(self):
-        self.t = 0.0
-
-    def __call__(self):
-        return self.t
-
-
 @pytest.fixture
 def sdk():
     """(PortHandler, PacketHandler, SimBus) on a fresh 4-servo URL bus."""
@@ -55,7 +47,7 @@ def test_corrupted_reply_never_reads_as_success_through_the_sdk(sdk):
 
 
 def test_late_reply_arrives_after_the_input_was_cleared():
-    wire = Clock()
+    wire = FakeClock()
     bus = SimBus("dynamixel2", "xl430-w250", "1", wire_clock=wire, faults="late=1.0,late_s=0.05")
     bus.write(dx.read(1, 132, 4))
     wire.t = 0.049
@@ -138,6 +130,8 @@ from hypothesis import strategies as st  # noqa: E402
 from drivers.codec import dynamixel1 as d1  # noqa: E402
 from drivers.codec import feetech as ft  # noqa: E402
 
+from .conftest import FakeClock
+
 BUSES = [("dynamixel2", "xl430-w250", dx), ("dynamixel1", "ax-12a", d1), ("feetech-sts", "sts3215", ft),
          ("feetech-scs", "scs0009", ft)]
 
@@ -178,7 +172,7 @@ def test_faults_and_timing_from_a_url():
 
 
 def test_a_packet_with_a_corrupted_length_is_dropped_after_the_packet_timeout():
-    wire = Clock()
+    wire = FakeClock()
     bus = SimBus("dynamixel2", "xl430-w250", "1", wire_clock=wire)
     bad = bytearray(dx.ping(1))
     bad[6] = 0x01                                    # LEN_H: now promises 256 more bytes

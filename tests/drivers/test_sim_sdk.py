@@ -8,20 +8,8 @@ import scservo_sdk as scs
 import drivers.sim as sim
 from drivers.sim import PtyEndpoint, SimBus
 
+
 IDS = list(range(1, 21))
-
-
-class Clock:
-    def __init__(self):
-        self.t = 0.0
-
-    def __call__(self):
-        return self.t
-
-
-@pytest.fixture
-def clock():
-    return Clock()
 
 
 @pytest.fixture(autouse=True)

@@ -12,16 +12,6 @@ from drivers.models import get_model
 from drivers.sim import SimBus
 
 
-class Clock:
-    def __init__(self):
-        self.t = 0.0
-
-    def __call__(self):
-        return self.t
-
-    def advance(self, dt):
-        self.t += dt
-
 
 def dx_talk(bus, pkt):
     """Send one packet, return the decoded status packets that came back."""
@@ -38,11 +28,6 @@ def dx_read(bus, i, addr, n, signed=False):
 
 def dx_write(bus, i, addr, value, n):
     return dx_talk(bus, dx.write(i, addr, int(value).to_bytes(n, "little", signed=value < 0)))
-
-
-@pytest.fixture
-def clock():
-    return Clock()
 
 
 @pytest.fixture

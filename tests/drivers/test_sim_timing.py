@@ -9,19 +9,13 @@ from drivers.codec import dynamixel2 as dx
 from drivers.codec import feetech as ft
 from drivers.sim import SimBus
 
+from .conftest import FakeClock
+
 US = 1e-6
 
 
-class Clock:
-    def __init__(self):
-        self.t = 0.0
-
-    def __call__(self):
-        return self.t
-
-
 def timed_bus(protocol="dynamixel2", model="xl430-w250", ids="1-20", baud=1_000_000, delay=None):
-    wire = Clock()
+    wire = FakeClock()
     bus = SimBus(protocol, model, ids, baud=baud, wire_clock=wire, wire_timing=True)
     if delay is not None:
         for s in bus.servos:

@@ -4,20 +4,14 @@ import pytest
 
 from rig import humanoid
 from rig.rotation import euler_to_matrix
-import retarget.ik.limb as limb_module
 from retarget.ik import Limb
 from retarget.ik.fast import ScalarLimb, solve_one
 
 from .test_ik_limb import random_poses
 
 
-@pytest.fixture(autouse=True, scope="module", params=["numba", "numpy"])
-def backend(request):
-    """Every test here runs on both backends: the compiled kernel and the numpy reference path."""
-    old = limb_module.DEFAULT_BACKEND
-    limb_module.DEFAULT_BACKEND = request.param
-    yield request.param
-    limb_module.DEFAULT_BACKEND = old
+# every test here runs on both backends: the compiled kernel and the numpy reference path
+pytestmark = pytest.mark.usefixtures("both_backends")
 
 
 SK = humanoid(1)

@@ -8,16 +8,10 @@ from rig import forward_kinematics, humanoid
 from rig.rotation import euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_identity, quat_to_matrix
 from retarget import RetargetError
 from retarget.ik import Limb
-import retarget.ik.limb as limb_module
 
 
-@pytest.fixture(autouse=True, scope="module", params=["numba", "numpy"])
-def backend(request):
-    """Every test here runs on both backends: the compiled kernel and the numpy reference path."""
-    old = limb_module.DEFAULT_BACKEND
-    limb_module.DEFAULT_BACKEND = request.param
-    yield request.param
-    limb_module.DEFAULT_BACKEND = old
+# every test here runs on both backends: the compiled kernel and the numpy reference path
+pytestmark = pytest.mark.usefixtures("both_backends")
 
 
 SK = humanoid(1)

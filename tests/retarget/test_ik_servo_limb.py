@@ -9,16 +9,10 @@ from rig.profile import load_profile
 from rig.rotation import axis_matrix, quat_identity
 from retarget import RetargetError
 from retarget.ik import ServoLimb
-import retarget.ik.limb as limb_module
 
 
-@pytest.fixture(autouse=True, scope="module", params=["numba", "numpy"])
-def backend(request):
-    """Every test here runs on both backends: the compiled kernel and the numpy reference path."""
-    old = limb_module.DEFAULT_BACKEND
-    limb_module.DEFAULT_BACKEND = request.param
-    yield request.param
-    limb_module.DEFAULT_BACKEND = old
+# every test here runs on both backends: the compiled kernel and the numpy reference path
+pytestmark = pytest.mark.usefixtures("both_backends")
 
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
