@@ -8,6 +8,7 @@ up in :mod:`drivers.motors`. Every transaction holds the bus lock, because neith
 """
 from __future__ import annotations
 
+import difflib
 import errno
 import select
 import threading
@@ -202,6 +203,7 @@ class Bus(ABC):
             return register, self.family.table[register]
         except KeyError:
             near = [k for k in self.family.table if register.lower().replace("-", "_") in k.lower()]
+            near = near or difflib.get_close_matches(register, list(self.family.table), n=3)  # typos too
             hint = f" (did you mean {', '.join(near[:3])}?)" if near else ""
             raise BusError(f"{self.protocol} servos have no register {register!r}{hint}") from None
 

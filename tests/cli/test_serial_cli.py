@@ -245,3 +245,8 @@ def test_calibrate_the_shipped_puppet_arm_with_a_joint_across_the_encoder_seam(c
         assert np.allclose(seen, np.linspace(-0.9, 0.9, 10), atol=2 / TICKS_PER_RAD)
         assert g.lower[0] == pytest.approx(-0.9, abs=2e-3) and g.upper[0] == pytest.approx(0.9, abs=2e-3)
     forget(url)
+
+
+def test_a_misspelt_register_name_gets_a_suggestion(cli):
+    r = cli("servo", "read", "sim://dynamixel2?ids=1-3&name=typo", "1", "Goal_Positon", "--protocol", "dynamixel2")
+    assert r.code == 2 and "did you mean Goal_Position" in r.err
