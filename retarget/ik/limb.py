@@ -97,6 +97,16 @@ def _merge(a: _Problem, b: _Problem, take) -> _Problem:
     return out
 
 
+def _one_orientation(orientations):
+    """The (3, 3) goal of a single-target fast path, or None when the general path must take (and explain) it."""
+    o = np.asarray(orientations, float)
+    if o.shape == (4,):
+        if not (np.isfinite(o).all() and o @ o > 1e-24):
+            return None
+        o = quat_to_matrix(o)
+    return o if o.shape == (3, 3) else None
+
+
 class Limb:
     """An SRS limb (root spherical joint, middle hinge about local x, end spherical joint) of a rig skeleton.
 
@@ -271,14 +281,9 @@ class Limb:
             return None
         goal = None
         if orientations is not None:
-            o = np.asarray(orientations, float)
-            if o.shape == (4,):
-                if not (np.isfinite(o).all() and o @ o > 1e-24):
-                    return None
-                o = quat_to_matrix(o)
-            if o.shape != (3, 3):
+            goal = _one_orientation(orientations)  # the kernel checks it is a rotation (else the general path explains)
+            if goal is None:
                 return None
-            goal = o          # the kernel checks it is a rotation (else the general path explains)
         if swivel is not None:
             if np.ndim(swivel) != 0:
                 return None
@@ -337,12 +342,8 @@ class Limb:
             self._scalar = ScalarLimb(self)
         goal = None
         if orientations is not None:
-            o = np.asarray(orientations, float)
-            if o.shape == (4,):
-                if not (np.isfinite(o).all() and o @ o > 1e-24):
-                    return None
-                o = quat_to_matrix(o)
-            if o.shape != (3, 3):
+            o = _one_orientation(orientations)
+            if o is None:
                 return None
             goal = o.tolist()
             if not is_rotation(goal):
