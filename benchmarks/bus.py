@@ -180,21 +180,16 @@ def raw_cycle(bus, ids, goals, timing):
     """The floor of an endpoint: the same two packets, prebuilt, and a bare read of the replies' byte count."""
     h = bus.h
     n = len(ids)
+    g = int(goals[0])
     if bus.protocol == "dynamixel2":
-        from drivers.dynamixel import crc16_rows
-        req = np.array([0xFF, 0xFF, 0xFD, 0x00, 0xFE, 7 + n, 0, 0x82, 132, 0, 4, 0, *ids, 0, 0], np.uint8)
-        req[-2:] = crc16_rows(req[None, :-2]).astype("<u2").view(np.uint8)
-        body = [b for i in ids for b in (i, *int(goals[0]).to_bytes(4, "little"))]
-        wr = np.array([0xFF, 0xFF, 0xFD, 0x00, 0xFE, (7 + 5 * n) & 0xFF, (7 + 5 * n) >> 8, 0x83, 116, 0, 4, 0, *body,
-                       0, 0], np.uint8)
-        wr[-2:] = crc16_rows(wr[None, :-2]).astype("<u2").view(np.uint8)
+        from drivers.codec import dynamixel2 as dx
+        req = dx.sync_read(132, 4, ids)
+        wr = dx.sync_write(116, 4, {i: g.to_bytes(4, "little") for i in ids})
         want = 15 * n
     else:
-        def pkt(inst, params):
-            p = [0xFE, len(params) + 2, inst, *params]
-            return bytes([0xFF, 0xFF, *p, ~sum(p) & 0xFF])
-        req = pkt(0x82, [56, 2, *ids])
-        wr = pkt(0x83, [42, 2, *[b for i in ids for b in (i, *int(goals[0]).to_bytes(2, "little"))]])
+        from drivers.codec import feetech as ft
+        req = ft.sync_read(56, 2, ids)
+        wr = ft.sync_write(42, 2, {i: g.to_bytes(2, "little") for i in ids})
         want = 8 * n
     req, wr = bytes(req), bytes(wr)
     ser = h.ser

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import difflib
 import errno
+import os
 import select
 import threading
 from abc import ABC, abstractmethod
@@ -84,7 +85,12 @@ def port_error(port: str, e: Exception) -> PortError:
 
 
 def sdk_port_class(base: type) -> type:
-    """A subclass of an SDK ``PortHandler`` that opens URLs, clears its input for real, and waits without spinning."""
+    """A subclass of an SDK ``PortHandler`` that opens URLs, clears its input for real, and waits without spinning.
+
+    On a serial device or pty it reads and writes the descriptor itself: pyserial spends two or three system calls
+    and a timeout object on every read and write (select, then read; write, then select for writability), which
+    on a bus cycle of a few hundred microseconds is a visible share.
+    """
 
     class Port(base):
         latency_ms = 16.0  # the FTDI default latency timer; the SDK allows twice this for every reply
@@ -96,10 +102,10 @@ def sdk_port_class(base: type) -> type:
             self.is_open = True
             self.ser.reset_input_buffer()
             self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
-            try:
+            self._fd = None  # in-process URL ports have no descriptor; their replies are ready at once
+            if isinstance(self.ser, serial.Serial):
                 self._fd = self.ser.fileno()
-            except Exception:  # in-process URL ports have no descriptor; their replies are ready at once
-                self._fd = None
+                os.set_blocking(self._fd, False)   # as pyserial opens it; reads below rely on it
             return True
 
         def clearPort(self):
@@ -114,11 +120,44 @@ def sdk_port_class(base: type) -> type:
         def readPort(self, length):
             # The SDKs poll readPort with timeout=0 in a tight loop (100 % of a core while waiting). Sleeping in
             # select until bytes arrive or the packet deadline passes gives the same answer without the spin.
-            if self._fd is not None and not self.ser.in_waiting:
-                left = (self.packet_timeout - self.getTimeSinceStart()) / 1000.0
-                if left > 0:
-                    select.select([self._fd], [], [], min(left, 0.05))
-            return self.ser.read(length)
+            fd = self._fd
+            if fd is None:
+                return self.ser.read(length)
+            try:
+                data = os.read(fd, length)   # pyserial sets VMIN = VTIME = 0: b"" when nothing has arrived
+            except BlockingIOError:
+                data = b""
+            if data or not length:
+                return data
+            left = (self.packet_timeout - self.getTimeSinceStart()) / 1000.0
+            if left <= 0 or not select.select([fd], [], [], min(left, 0.05))[0]:
+                return b""
+            try:
+                data = os.read(fd, length)
+            except BlockingIOError:
+                return b""
+            if not data:
+                # what pyserial says too: a tty that select calls readable but that gives nothing has gone away
+                raise serial.SerialException("device reports readiness to read but returned no data "
+                                             "(device disconnected or multiple access on port?)")
+            return data
+
+        def writePort(self, packet):
+            fd = self._fd
+            if fd is None:
+                return self.ser.write(packet)
+            data = packet if isinstance(packet, bytes) else bytes(packet)
+            done = 0
+            while True:
+                try:
+                    done += os.write(fd, data[done:] if done else data)
+                except BlockingIOError:
+                    pass
+                if done >= len(data):
+                    return done
+                # the output buffer is full (a slow adapter): wait for room, as pyserial does
+                if not select.select([], [fd], [], 1.0)[1]:
+                    raise serial.SerialTimeoutException(f"write to {self.port_name} timed out")
 
     Port.__name__ = f"Url{base.__module__.split('.')[0]}PortHandler"
     return Port
@@ -156,27 +195,57 @@ def decode(raw: np.ndarray, size: int, signed: tuple[str, int] | None, byteorder
     return v
 
 
-def encode(values, size: int, signed: tuple[str, int] | None, byteorder: str, what: str) -> np.ndarray:
-    """(N,) integer values -> (N, size) uint8 register bytes; a value that does not fit is refused, not truncated."""
+def counts(values, n: int, size: int, signed: tuple[str, int] | None, what: str) -> np.ndarray:
+    """(N,) int64 register counts from ``values`` (a scalar is repeated); a value that does not fit the register
+    is refused, not truncated, and so is a fraction."""
     v = np.asarray(values)
+    if v.shape != (n,):
+        try:
+            v = np.broadcast_to(v, (n,))
+        except ValueError:
+            raise BusError(f"{what}: {v.size} values for {n} servos") from None
     if v.dtype.kind == "f":
         if not np.all(np.isfinite(v)) or np.any(v != np.rint(v)):
             raise BusError(f"{what}: register values are whole counts, got {values!r}")
-    v = v.astype(np.int64).reshape(-1)
+    v = v.astype(np.int64, copy=False)
     if signed:
         kind, bits = signed
         lo, hi = (-(1 << (8 * size - 1)), (1 << (8 * size - 1)) - 1) if kind == "twos" else (-(1 << bits) + 1,
                                                                                             (1 << bits) - 1)
     else:
         lo, hi = 0, (1 << (8 * size)) - 1
-    vmin, vmax = v.min(), v.max()
-    if vmin < lo or vmax > hi:
+    if v.min() < lo or v.max() > hi:
         bad = v[(v < lo) | (v > hi)]
         raise BusError(f"{what}: value {int(bad[0])} is outside {lo}..{hi}")
-    if signed and signed[0] == "sign" and vmin < 0:
+    return v
+
+
+def pack(v: np.ndarray, size: int, signed: tuple[str, int] | None, byteorder: str) -> np.ndarray:
+    """(N,) int64 counts that fit the register (see :func:`counts`) -> (N, size) uint8 register bytes."""
+    if signed and signed[0] == "sign" and v.min() < 0:
         v = np.where(v < 0, (-v) | (1 << signed[1]), v)
     v = v & ((1 << (8 * size)) - 1)
     return v.astype(_VIEW[size, byteorder]).view(np.uint8).reshape(-1, size)
+
+
+def encode(values, size: int, signed: tuple[str, int] | None, byteorder: str, what: str) -> np.ndarray:
+    """(N,) integer values -> (N, size) uint8 register bytes; a value that does not fit is refused, not truncated."""
+    v = np.asarray(values).reshape(-1)
+    return pack(counts(v, v.size, size, signed, what), size, signed, byteorder)
+
+
+def value_dtype(size: int, signed: tuple[str, int] | None, byteorder: str) -> str | None:
+    """The numpy dtype that reads a register's bytes as its value, or None where it takes more (sign-magnitude,
+    or a two's complement narrower than the register)."""
+    if size not in (1, 2, 4):
+        return None
+    if signed is None:
+        kind = "u"
+    elif signed[0] == "twos" and signed[1] == 8 * size:
+        kind = "i"
+    else:
+        return None
+    return f"{'<' if byteorder == 'little' else '>'}{kind}{size}"
 
 
 # ---- the interface ---------------------------------------------------------------------------------------------
@@ -275,22 +344,26 @@ class Bus(ABC):
         name, r = self.reg(register)
         ids = self._ids(ids)
         try:
-            raw = self.sync_read_bytes(ids, r.addr, r.size)
+            return self.sync_read_values(ids, name, r)
         except NoReply as e:
             part = {i: int(decode(np.frombuffer(b, np.uint8), r.size, self._signed(name), self.family.byteorder))
                     for i, b in e.partial.items()}
             raise NoReply(str(e), e.ids, part) from None
-        return decode(raw, r.size, self._signed(name), self.family.byteorder)
+
+    def sync_read_values(self, ids: list[int], name: str, r: Reg) -> np.ndarray:
+        """(N,) int64 values; a protocol with a faster way than bytes then :func:`decode` overrides this."""
+        return decode(self.sync_read_bytes(ids, r.addr, r.size), r.size, self._signed(name), self.family.byteorder)
 
     def sync_write(self, ids: Sequence[int], register: str | Reg, values) -> None:
         name, r = self.reg(register)
         if r.access == "R":
             raise BusError(f"{name} is read-only")
         ids = self._ids(ids)
-        values = np.asarray(values)
-        if values.shape != (len(ids),):
-            values = np.broadcast_to(values, (len(ids),))
-        self.sync_write_bytes(ids, r.addr, encode(values, r.size, self._signed(name), self.family.byteorder, name))
+        self.sync_write_values(ids, name, r, counts(values, len(ids), r.size, self._signed(name), name))
+
+    def sync_write_values(self, ids: list[int], name: str, r: Reg, v: np.ndarray) -> None:
+        """Write (N,) int64 counts already checked to fit ``r``; a protocol with a faster way overrides this."""
+        self.sync_write_bytes(ids, r.addr, pack(v, r.size, self._signed(name), self.family.byteorder))
 
     def bulk_read(self, items: Sequence[tuple[int, str | Reg]]) -> list[int]:
         """Values of a different register per servo; one transaction where the protocol has Bulk Read."""

@@ -13,7 +13,8 @@ from typing import Sequence
 import numpy as np
 import serial
 
-from .bus import Bus, NoReply, PortError, port_error, sdk_port_class
+from .bus import Bus, NoReply, PortError, Reg, decode, port_error, sdk_port_class, value_dtype
+from .codec.group import SyncRead, SyncWrite
 from .errors import BusError
 
 
@@ -30,6 +31,8 @@ class SdkBus(Bus):
         self.h = sdk_port_class(sdk.PortHandler)(port)
         self.h.latency_ms = float(latency_ms)
         self._names = {r.addr: n for n, r in self.family.table.items()}
+        self._plans: dict = {}
+        self._last_plan: dict = {}
         with self._txn():
             if not self.h.setBaudRate(self.baud):  # opens the port (and re-opens it on later calls)
                 raise BusError(f"{self.baud} baud is not a rate {sdk.__name__} supports"
@@ -110,26 +113,88 @@ class SdkBus(Bus):
             raise self.comm_fail(result, ids[0], f"sync write of {self.name_at(addr)}")
 
     def sync_read_bytes(self, ids: Sequence[int], addr: int, size: int) -> np.ndarray:
+        """The general path (the SDK frames the request, replies are taken packet by packet): group reads that
+        :meth:`sync_read_values` cannot frame itself, such as ones needing byte stuffing."""
         what = f"sync read of {self.name_at(addr)}"
         with self._txn():
             result = self.sync_read_tx(ids, addr, size)
             if result != self.sdk.COMM_SUCCESS:
                 raise self.comm_fail(result, ids[0], what)
-            # Every servo answers in the order asked with a reply of one known length: take them all at once and
-            # check them as one array. Anything else (a silent or garbled servo, byte stuffing) goes packet by packet.
-            buf = self.read_exact(len(ids) * self.status_len(size))
-            rows = self.parse_rows(buf, ids, size)
-            if rows is not None:
-                return rows
-            got = self.collect(ids, {i: size for i in ids}, buf)
+            got = self.collect(ids, {i: size for i in ids})
         return self.assemble(ids, got, size, what)
 
-    def status_len(self, size: int) -> int:
-        raise NotImplementedError
+    # -- the control loop's two packets, framed once per group (drivers.codec.group)
+    group_frame: str | None = None   # "dynamixel2" or "feetech" where the protocol's Sync Read/Write are framed here
+    TX_MAX = 250                     # the SDKs' TXPACKET_MAX_LEN: a longer group packet goes to the SDK to refuse
 
-    def parse_rows(self, buf: bytes, ids, size: int) -> np.ndarray | None:
-        """(N, size) data when ``buf`` is exactly N well-formed replies from ``ids`` in order, else None."""
-        return None
+    def _plan(self, cls, ids: list[int], name: str, r: Reg):
+        """The SyncRead/SyncWrite for this group and register, or None where this protocol has none framed here.
+
+        A control loop passes the same ID list every cycle (``_ids`` hands back the same list for the same tuple),
+        so the last plan of each kind is remembered by identity before any dictionary lookup.
+        """
+        last = self._last_plan.get(cls)
+        if last is not None and last[0] is ids and last[1] is r:
+            return last[2]
+        if self.group_frame is None:
+            return None
+        key = (cls, tuple(ids), r.addr, r.size, name)
+        plan = self._plans.get(key)
+        if plan is None:
+            dtype = value_dtype(r.size, self._signed(name), self.family.byteorder)
+            if cls is SyncWrite:
+                plan = SyncWrite(self.group_frame, ids, r.addr, r.size, dtype) if dtype else None
+                if plan is not None and plan.length > self.TX_MAX:
+                    plan = None
+            else:
+                plan = SyncRead(self.group_frame, ids, r.addr, r.size, dtype)
+                if plan.request is None:
+                    plan = None
+            if len(self._plans) >= 64:   # groups come and go; keep a few
+                self._plans.clear()
+            self._plans[key] = plan
+        self._last_plan[cls] = (ids, r, plan)
+        return plan
+
+    def sync_read_values(self, ids, name, r):
+        """One Sync Read: the request written as prebuilt bytes, every reply read in one go and checked as one
+        array (header, IDs, checksum or CRC, error byte). Anything else (a silent or garbled servo, a stuffed
+        reply) goes packet by packet, which is what names the servos that did not answer."""
+        plan = self._plan(SyncRead, ids, name, r)
+        if plan is None:
+            return super().sync_read_values(ids, name, r)
+        with self._txn():
+            h = self.h
+            h.clearPort()
+            req = plan.request
+            if h.writePort(req) != len(req):
+                raise self.comm_fail(self.sdk.COMM_TX_FAIL, ids[0], f"sync read of {self.name_at(r.addr)}")
+            h.setPacketTimeout(plan.reply_len)   # what the SDK's own syncReadTx allows for the replies
+            buf = self.read_exact(plan.reply_len)
+            values = plan.values(buf)
+            if values is not None:
+                errors = plan.errors(buf)
+                if errors != plan.no_errors or self.alarms:
+                    self.row_status(ids, np.frombuffer(errors, np.uint8), f"sync read of {self.name_at(r.addr)}")
+                if plan.dtype is None:
+                    return decode(values, r.size, self._signed(name), self.family.byteorder)
+                return values
+            got = self.collect(ids, {i: r.size for i in ids}, buf)
+        raw = self.assemble(ids, got, r.size, f"sync read of {self.name_at(r.addr)}")
+        return decode(raw, r.size, self._signed(name), self.family.byteorder)
+
+    def sync_write_values(self, ids, name, r, v):
+        """One Sync Write from prebuilt header and IDs: each cycle packs the values and the checksum or CRC."""
+        plan = self._plan(SyncWrite, ids, name, r)
+        pkt = None if plan is None else plan.packet(v)
+        if pkt is None:   # not framed here, or a value would need byte stuffing: the SDK frames it
+            return super().sync_write_values(ids, name, r, v)
+        with self._txn():
+            h = self.h
+            h.clearPort()
+            written = h.writePort(pkt)
+        if written != len(pkt):
+            raise self.comm_fail(self.sdk.COMM_TX_FAIL, ids[0], f"sync write of {self.name_at(r.addr)}")
 
     def row_status(self, ids, errors: np.ndarray, what: str) -> None:
         if errors.any() or self.alarms:

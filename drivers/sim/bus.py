@@ -259,6 +259,16 @@ class SimBus:
         with self.lock:
             return self.wire.next_complete()
 
+    def train_due(self) -> float | None:
+        """Wire-clock time at which the train of replies behind the oldest one on the way will have arrived whole."""
+        with self.lock:
+            return self.wire.train_due()
+
+    def read_whole(self) -> bytes:
+        """What has arrived by now, less a reply still partly on the wire (see :meth:`Wire.take_whole`)."""
+        with self.lock:
+            return self.wire.take_whole()
+
     def reset_input(self) -> None:
         """Discard what has arrived (bytes still on the wire, such as a late reply, arrive later as on hardware)."""
         with self.lock:

@@ -18,6 +18,11 @@ import time
 import tty
 
 from ..errors import BusError
+from .wire import precise_timers
+
+#: how long before a reply train is due the serving loop stops sleeping and spins: with 1 us timer slack a timed
+#: select still wakes ~30 us late on this kind of VM (p90 ~50 us)
+DELIVER_SPIN_S = 60e-6
 
 _SERVING = [0, None]     # endpoints served from threads in this process, the switch interval before the first
 _SERVING_LOCK = threading.Lock()
@@ -60,39 +65,52 @@ class PtyEndpoint:
         return self
 
     def serve_forever(self, stop: threading.Event | None = None) -> None:
-        """Serve until :meth:`stop` (or ``stop`` is set)."""
+        """Serve until :meth:`stop` (or ``stop`` is set).
+
+        Replies are handed over a whole train at a time (every reply queued back to back behind the oldest one, see
+        :meth:`~.wire.Wire.train_due`), with one ``os.write``, at the moment the last of them has arrived: a host
+        cannot use part of a packet, and a wake-up per byte or per reply would cost more than the wire time it
+        models. The loop sleeps in select until just before that moment (with this thread's timer slack cut to
+        1 us) and spins the rest, so replies are neither early nor late by the ~80 us a timed select overshoots.
+        """
         stop = stop or self._stop
         bus, master, wire_clock = self.bus, self.master, self.bus.wire.clock
-        while not stop.is_set() and not self._stop.is_set():
-            # Hand over whole replies: a host cannot use part of a packet, and a wake-up per byte time would cost
-            # more than the wire time it models (a USB adapter delivers in chunks too).
-            nxt = bus.next_complete()
-            timeout = 0.2 if nxt is None else max(0.0, nxt - wire_clock())
-            try:
-                ready, _, _ = select.select([master, self._wake_r], [], [], timeout)
-            except (OSError, ValueError):
-                return
-            if master in ready:
-                seen = wire_clock()
-                try:
-                    data = os.read(master, 65536)
-                except BlockingIOError:
-                    data = b""
-                except OSError as e:
-                    if e.errno == errno.EIO:   # no client has the slave open right now
-                        time.sleep(0.01)
+        fds = [master, self._wake_r]
+        with precise_timers():
+            while not stop.is_set() and not self._stop.is_set():
+                out = bus.read_whole()
+                while out:
+                    try:
+                        n = os.write(master, out)
+                    except BlockingIOError:
+                        select.select([], [master], [], 0.05)
                         continue
-                    raise
-                if data:
-                    bus.write(data, at=seen)
-            out = bus.read()
-            while out:
+                    out = out[n:]
+                due = bus.train_due()
+                timeout = 0.2 if due is None else max(0.0, due - wire_clock() - DELIVER_SPIN_S)
                 try:
-                    n = os.write(master, out)
-                except BlockingIOError:
-                    select.select([], [master], [], 0.05)
-                    continue
-                out = out[n:]
+                    ready, _, _ = select.select(fds, [], [], timeout)
+                except (OSError, ValueError):
+                    return
+                if ready:
+                    if master not in ready:
+                        continue          # woken by stop()
+                    seen = wire_clock()
+                    try:
+                        data = os.read(master, 65536)
+                    except BlockingIOError:
+                        continue
+                    except OSError as e:
+                        if e.errno == errno.EIO:   # no client has the slave open right now
+                            time.sleep(0.01)
+                            continue
+                        raise
+                    if data:
+                        bus.write(data, at=seen)
+                    continue              # a new request may have queued more replies: look again
+                if due is not None:
+                    while wire_clock() < due:
+                        pass
 
     def stop(self) -> None:
         self._stop.set()

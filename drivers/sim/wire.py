@@ -6,12 +6,47 @@ soon as it is queued, and the software cost is a deque append.
 """
 from __future__ import annotations
 
+import sys
 import time
 from collections import deque
+from contextlib import contextmanager
 
 #: how long before a due time :func:`wait_until` stops sleeping and spins: time.sleep overshoots by 50-100 us on
 #: a loaded VM, which at 1 Mbaud is 5 to 10 bytes of wire time and would cost a timed bus 10 % of its rate
 SPIN_S = 250e-6
+
+#: gap (s) after which a queued reply no longer belongs to the train before it: longer than any return delay
+#: (Dynamixel's largest is 508 us), shorter than a late reply's delay
+TRAIN_GAP = 1e-3
+
+
+_PRCTL = []   # [libc.prctl] once looked up; [None] where there is none (not Linux)
+
+
+@contextmanager
+def precise_timers(slack_ns: int = 1000):
+    """Within the block, this thread's timer slack is ``slack_ns`` (Linux; elsewhere this does nothing).
+
+    Linux lets a sleeping thread's timer fire up to its slack (50 us by default) late so that wake-ups can be
+    batched; on this kind of VM that made every timed select 70-90 us late, most of a Feetech reply's wire time.
+    At 1 us it is ~30 us, and a short spin covers the rest.
+    """
+    if not _PRCTL:
+        try:
+            import ctypes
+            libc = ctypes.CDLL(None, use_errno=True)
+            _PRCTL.append(libc.prctl if sys.platform.startswith("linux") else None)
+        except (OSError, AttributeError):
+            _PRCTL.append(None)
+    prctl = _PRCTL[0]
+    old = prctl(30, 0, 0, 0, 0) if prctl else -1      # PR_GET_TIMERSLACK
+    if old > 0:
+        prctl(29, int(slack_ns), 0, 0, 0)              # PR_SET_TIMERSLACK
+    try:
+        yield
+    finally:
+        if old > 0:
+            prctl(29, old, 0, 0, 0)
 
 
 def wait_until(due: float, clock=time.perf_counter) -> None:
@@ -107,6 +142,45 @@ class Wire:
             return None
         data, t0, bt = self.segments[0]
         return t0 + (len(data) - 1) * bt
+
+    def train_due(self) -> float | None:
+        """When the replies queued back to back behind the oldest one on the way will all have arrived whole.
+
+        A reply that starts more than :data:`TRAIN_GAP` after the one before it (a late reply, or one queued by a
+        later request) ends the train, so an endpoint that hands over whole trains never holds an on-time reply back
+        for a late one. None when nothing is on the way.
+        """
+        segs = self.segments
+        if not segs:
+            return None
+        data, t0, bt = segs[0]
+        end = t0 + (len(data) - 1) * bt
+        for k in range(1, len(segs)):
+            data, t0, bt = segs[k]
+            if t0 > end + TRAIN_GAP:
+                break
+            end = max(end, t0 + (len(data) - 1) * bt)
+        return end
+
+    def take_whole(self) -> bytes:
+        """What has arrived, less any reply that is still partly on the wire (it follows whole, later).
+
+        An endpoint that writes to a real port uses this: a host cannot use part of a packet, and one write per
+        reply train costs both ends fewer wake-ups than one per byte. Bytes are only ever handed over after their
+        modelled arrival, never before.
+        """
+        segs = self.segments
+        if segs:
+            now = self.clock()
+            while segs:
+                data, t0, bt = segs[0]
+                if now < t0 + (len(data) - 1) * bt:
+                    break
+                self.arrived += data
+                segs.popleft()
+        out = bytes(self.arrived)
+        self.arrived.clear()
+        return out
 
     def discard_arrived(self) -> None:
         self._flush()
