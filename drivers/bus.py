@@ -20,6 +20,11 @@ from urllib.parse import urlsplit
 import numpy as np
 import serial
 
+try:
+    import termios
+except ImportError:   # not POSIX: ports go through pyserial for everything
+    termios = None
+
 from .errors import BusError
 from .models import FAMILIES, Family, Reg, UnknownModelError, model_by_number
 
@@ -103,7 +108,7 @@ def sdk_port_class(base: type) -> type:
             self.ser.reset_input_buffer()
             self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
             self._fd = None  # in-process URL ports have no descriptor; their replies are ready at once
-            if isinstance(self.ser, serial.Serial):
+            if termios is not None and isinstance(self.ser, serial.Serial):
                 self._fd = self.ser.fileno()
                 os.set_blocking(self._fd, False)   # as pyserial opens it; reads below rely on it
             return True
@@ -111,7 +116,10 @@ def sdk_port_class(base: type) -> type:
         def clearPort(self):
             # scservo_sdk's clearPort() only flushes output, so a late reply to the last instruction would be
             # read as the answer to this one; drop whatever is waiting instead.
-            self.ser.reset_input_buffer()
+            if self._fd is None:
+                self.ser.reset_input_buffer()
+            else:
+                termios.tcflush(self._fd, termios.TCIFLUSH)   # what pyserial's reset_input_buffer does
 
         def setPacketTimeout(self, packet_length):
             self.packet_start_time = self.getCurrentTime()
@@ -195,33 +203,37 @@ def decode(raw: np.ndarray, size: int, signed: tuple[str, int] | None, byteorder
     return v
 
 
-def counts(values, n: int, size: int, signed: tuple[str, int] | None, what: str) -> np.ndarray:
-    """(N,) int64 register counts from ``values`` (a scalar is repeated); a value that does not fit the register
-    is refused, not truncated, and so is a fraction."""
+def counts(values, n: int, size: int, signed: tuple[str, int] | None, what: str) -> list[int]:
+    """N register counts (ints) from ``values`` (a scalar is repeated); a value that does not fit the register is
+    refused, not truncated, and so is a fraction."""
     v = np.asarray(values)
     if v.shape != (n,):
         try:
             v = np.broadcast_to(v, (n,))
         except ValueError:
             raise BusError(f"{what}: {v.size} values for {n} servos") from None
-    if v.dtype.kind == "f":
+    kind = v.dtype.kind
+    if kind == "f":
         if not np.all(np.isfinite(v)) or np.any(v != np.rint(v)):
             raise BusError(f"{what}: register values are whole counts, got {values!r}")
-    v = v.astype(np.int64, copy=False)
+    if kind not in "iu":
+        v = v.astype(np.int64)
+    out = v.tolist()   # Python ints: the checks and the packing below are cheaper on a list than on an array
     if signed:
         kind, bits = signed
         lo, hi = (-(1 << (8 * size - 1)), (1 << (8 * size - 1)) - 1) if kind == "twos" else (-(1 << bits) + 1,
                                                                                             (1 << bits) - 1)
     else:
         lo, hi = 0, (1 << (8 * size)) - 1
-    if v.min() < lo or v.max() > hi:
-        bad = v[(v < lo) | (v > hi)]
-        raise BusError(f"{what}: value {int(bad[0])} is outside {lo}..{hi}")
-    return v
+    if min(out) < lo or max(out) > hi:
+        bad = next(x for x in out if not lo <= x <= hi)
+        raise BusError(f"{what}: value {bad} is outside {lo}..{hi}")
+    return out
 
 
-def pack(v: np.ndarray, size: int, signed: tuple[str, int] | None, byteorder: str) -> np.ndarray:
-    """(N,) int64 counts that fit the register (see :func:`counts`) -> (N, size) uint8 register bytes."""
+def pack(v, size: int, signed: tuple[str, int] | None, byteorder: str) -> np.ndarray:
+    """Counts that fit the register (see :func:`counts`) -> (N, size) uint8 register bytes."""
+    v = np.asarray(v, dtype=np.int64)
     if signed and signed[0] == "sign" and v.min() < 0:
         v = np.where(v < 0, (-v) | (1 << signed[1]), v)
     v = v & ((1 << (8 * size)) - 1)
@@ -232,6 +244,19 @@ def encode(values, size: int, signed: tuple[str, int] | None, byteorder: str, wh
     """(N,) integer values -> (N, size) uint8 register bytes; a value that does not fit is refused, not truncated."""
     v = np.asarray(values).reshape(-1)
     return pack(counts(v, v.size, size, signed, what), size, signed, byteorder)
+
+
+def value_format(size: int, signed: tuple[str, int] | None, byteorder: str) -> str | None:
+    """The :mod:`struct` code that packs a register's value as its bytes, or None where it takes more
+    (sign-magnitude, or a two's complement narrower than the register)."""
+    code = {1: "b", 2: "h", 4: "i"}.get(size)
+    if code is None:
+        return None
+    if signed is None:
+        code = code.upper()
+    elif not (signed[0] == "twos" and signed[1] == 8 * size):
+        return None
+    return ("<" if byteorder == "little" else ">") + code
 
 
 def value_dtype(size: int, signed: tuple[str, int] | None, byteorder: str) -> str | None:
@@ -361,8 +386,8 @@ class Bus(ABC):
         ids = self._ids(ids)
         self.sync_write_values(ids, name, r, counts(values, len(ids), r.size, self._signed(name), name))
 
-    def sync_write_values(self, ids: list[int], name: str, r: Reg, v: np.ndarray) -> None:
-        """Write (N,) int64 counts already checked to fit ``r``; a protocol with a faster way overrides this."""
+    def sync_write_values(self, ids: list[int], name: str, r: Reg, v: list[int]) -> None:
+        """Write N counts already checked to fit ``r``; a protocol with a faster way overrides this."""
         self.sync_write_bytes(ids, r.addr, pack(v, r.size, self._signed(name), self.family.byteorder))
 
     def bulk_read(self, items: Sequence[tuple[int, str | Reg]]) -> list[int]:

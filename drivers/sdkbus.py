@@ -13,7 +13,7 @@ from typing import Sequence
 import numpy as np
 import serial
 
-from .bus import Bus, NoReply, PortError, Reg, decode, port_error, sdk_port_class, value_dtype
+from .bus import Bus, NoReply, PortError, Reg, decode, port_error, sdk_port_class, value_dtype, value_format
 from .codec.group import SyncRead, SyncWrite
 from .errors import BusError
 
@@ -141,13 +141,14 @@ class SdkBus(Bus):
         key = (cls, tuple(ids), r.addr, r.size, name)
         plan = self._plans.get(key)
         if plan is None:
-            dtype = value_dtype(r.size, self._signed(name), self.family.byteorder)
+            signed, order = self._signed(name), self.family.byteorder
             if cls is SyncWrite:
-                plan = SyncWrite(self.group_frame, ids, r.addr, r.size, dtype) if dtype else None
+                fmt = value_format(r.size, signed, order)
+                plan = SyncWrite(self.group_frame, ids, r.addr, r.size, fmt) if fmt else None
                 if plan is not None and plan.length > self.TX_MAX:
                     plan = None
             else:
-                plan = SyncRead(self.group_frame, ids, r.addr, r.size, dtype)
+                plan = SyncRead(self.group_frame, ids, r.addr, r.size, value_dtype(r.size, signed, order))
                 if plan.request is None:
                     plan = None
             if len(self._plans) >= 64:   # groups come and go; keep a few
@@ -163,25 +164,31 @@ class SdkBus(Bus):
         plan = self._plan(SyncRead, ids, name, r)
         if plan is None:
             return super().sync_read_values(ids, name, r)
-        with self._txn():
+        with self.lock:   # the SDK's module globals are not used on this path: the bus lock is enough
+            if self.closed:
+                raise BusError(f"bus on {self.port} is closed")
             h = self.h
-            h.clearPort()
-            req = plan.request
-            if h.writePort(req) != len(req):
-                raise self.comm_fail(self.sdk.COMM_TX_FAIL, ids[0], f"sync read of {self.name_at(r.addr)}")
-            h.setPacketTimeout(plan.reply_len)   # what the SDK's own syncReadTx allows for the replies
-            buf = self.read_exact(plan.reply_len)
-            values = plan.values(buf)
-            if values is not None:
-                errors = plan.errors(buf)
-                if errors != plan.no_errors or self.alarms:
-                    self.row_status(ids, np.frombuffer(errors, np.uint8), f"sync read of {self.name_at(r.addr)}")
-                if plan.dtype is None:
-                    return decode(values, r.size, self._signed(name), self.family.byteorder)
-                return values
-            got = self.collect(ids, {i: r.size for i in ids}, buf)
-        raw = self.assemble(ids, got, r.size, f"sync read of {self.name_at(r.addr)}")
-        return decode(raw, r.size, self._signed(name), self.family.byteorder)
+            try:
+                h.clearPort()
+                req = plan.request
+                if h.writePort(req) != len(req):
+                    raise self.comm_fail(self.sdk.COMM_TX_FAIL, ids[0], f"sync read of {self.name_at(r.addr)}")
+                h.setPacketTimeout(plan.reply_len)   # what the SDK's own syncReadTx allows for the replies
+                buf = self.read_exact(plan.reply_len)
+                values = plan.values(buf)
+                if values is None:
+                    got = self.collect(ids, {i: r.size for i in ids}, buf)
+            except (serial.SerialException, OSError) as e:
+                raise port_error(self.port, e) from None
+        if values is None:
+            raw = self.assemble(ids, got, r.size, f"sync read of {self.name_at(r.addr)}")
+            return decode(raw, r.size, self._signed(name), self.family.byteorder)
+        errors = plan.errors(buf)
+        if errors != plan.no_errors or self.alarms:
+            self.row_status(ids, np.frombuffer(errors, np.uint8), f"sync read of {self.name_at(r.addr)}")
+        if plan.dtype is None:
+            return decode(values, r.size, self._signed(name), self.family.byteorder)
+        return values
 
     def sync_write_values(self, ids, name, r, v):
         """One Sync Write from prebuilt header and IDs: each cycle packs the values and the checksum or CRC."""
@@ -189,10 +196,15 @@ class SdkBus(Bus):
         pkt = None if plan is None else plan.packet(v)
         if pkt is None:   # not framed here, or a value would need byte stuffing: the SDK frames it
             return super().sync_write_values(ids, name, r, v)
-        with self._txn():
-            h = self.h
-            h.clearPort()
-            written = h.writePort(pkt)
+        with self.lock:
+            if self.closed:
+                raise BusError(f"bus on {self.port} is closed")
+            try:
+                h = self.h
+                h.clearPort()
+                written = h.writePort(pkt)
+            except (serial.SerialException, OSError) as e:
+                raise port_error(self.port, e) from None
         if written != len(pkt):
             raise self.comm_fail(self.sdk.COMM_TX_FAIL, ids[0], f"sync write of {self.name_at(r.addr)}")
 

@@ -10,8 +10,11 @@ reply that would need it is refused here (``None``) and the caller takes the pac
 
     rd = SyncRead("dynamixel2", ids, 132, 4, "<i4")    # Present Position of X-series servos
     port.write(rd.request); values = rd.values(port.read(rd.reply_len))   # (N,) int64, or None: look closer
+    port.write(SyncWrite("dynamixel2", ids, 116, 4, "<i").packet([2048] * len(ids)))
 """
 from __future__ import annotations
+
+import struct
 
 import numpy as np
 
@@ -111,14 +114,17 @@ class SyncRead:
 
 
 class SyncWrite:
-    """A Sync Write (0x83) of ``size``-byte values at ``addr`` to ``ids``; ``dtype`` packs one value (e.g. ``"<u2"``)."""
+    """A Sync Write (0x83) of ``size``-byte values at ``addr`` to ``ids``; ``fmt`` packs one value (a :mod:`struct`
+    code with its byte order, e.g. ``"<H"``)."""
 
-    def __init__(self, protocol: str, ids, addr: int, size: int, dtype: str):
+    def __init__(self, protocol: str, ids, addr: int, size: int, fmt: str):
         self.ids = tuple(int(i) for i in ids)
         n = len(self.ids)
         self.protocol, self.addr, self.size = protocol, int(addr), int(size)
-        self._body = np.zeros(n, np.dtype([("id", "u1"), ("v", dtype)]))
-        self._body["id"] = self.ids
+        # One struct call packs every (id, value) pair; the ids sit in the even slots of a reused argument list.
+        self._pack = struct.Struct(fmt[0] + ("B" + fmt[1:]) * n).pack
+        self._args = [0] * (2 * n)
+        self._args[0::2] = self.ids
         plen = 4 + n * (1 + size)
         if protocol == "dynamixel2":
             self.head = bytes([0xFF, 0xFF, 0xFD, 0x00, 0xFE, (plen + 3) & 0xFF, (plen + 3) >> 8, 0x83,
@@ -130,12 +136,12 @@ class SyncWrite:
             self._sum = sum(self.head[2:])
             self.length = 8 + n * (1 + size)
 
-    def packet(self, values: np.ndarray) -> bytes | None:
-        """The packet for (N,) integer ``values`` that fit ``dtype`` (the caller checked); None when it would need
+    def packet(self, values: list[int]) -> bytes | None:
+        """The packet for N integer ``values`` that fit the register (the caller checked); None when it would need
         Dynamixel byte stuffing."""
-        body = self._body
-        body["v"] = values
-        raw = body.tobytes()
+        args = self._args
+        args[1::2] = values
+        raw = self._pack(*args)
         if self.protocol == "dynamixel2":
             pkt = self.head + raw
             if pkt.find(b"\xff\xff\xfd", 3) >= 0:

@@ -191,6 +191,12 @@ class ServoPhysics:
         temp = max(0, min(255, round(self.temperature)))
         volt_units = max(0, min(255, round(volts / u["voltage"])))
         moving = 1 if abs(self.vel) > 0.5 else 0
+        # A servo at rest shows the same numbers step after step: leave its memory alone then. (Anything else that
+        # writes these registers, power-up or a test's set(), forgets what was shown.)
+        shown = (pos, vel, temp, volt_units, moving, self.load, self._alarms, self.pending is not None)
+        if shown == self._shown:
+            return
+        self._shown = shown
         if self.family == "x":   # the hot path: X-series addresses are fixed across the family (models.X_SERIES)
             mem = self.mem
             struct.pack_into("<i", mem, 132, pos)

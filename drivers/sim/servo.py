@@ -87,7 +87,7 @@ class SimServo(ServoPhysics):
         self._stall_per_volt = model.stall_torque / model.nominal_voltage
         self._clamped = fam.name in ("ax", "scs")   # potentiometer servos: the shaft stops at the ends of travel
         self.shaft = float(model.center)
-        self._cfg = self._geo = None
+        self._cfg = self._geo = self._shown = None
         self.power_on()
 
     # --- registers ------------------------------------------------------------------------------------------------
@@ -101,7 +101,7 @@ class SimServo(ServoPhysics):
     def set(self, name: str, value: int) -> None:
         """Set register ``name`` directly (no write semantics, no refusal): for tests poking a servo."""
         self._put(name, value)
-        self._cfg = self._geo = None
+        self._cfg = self._geo = self._shown = None
 
     def _put(self, name: str, value: int) -> None:
         r = self._regs[name]
@@ -240,7 +240,7 @@ class SimServo(ServoPhysics):
         self.mem[:] = self.factory
         self.mem[:self.eeprom_end] = self.persisted
         self._alarms = 0
-        self._cfg = self._geo = None
+        self._cfg = self._geo = self._shown = None
         self.on_readdress()
         self._overload_for = 0.0
         self.pending = None
