@@ -254,6 +254,12 @@ class SimBus:
         with self.lock:
             return self.wire.next_arrival()
 
+    def arrival_of(self, count: int) -> float | None:
+        """Wire-clock time at which ``count`` bytes will have arrived (see :meth:`Wire.arrival_of`)."""
+        with self.lock:
+            self.wire._flush()
+            return self.wire.arrival_of(count)
+
     def next_complete(self) -> float | None:
         """Wire-clock time at which the oldest reply on the way will have arrived whole."""
         with self.lock:

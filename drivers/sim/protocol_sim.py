@@ -48,14 +48,27 @@ class Serial(SerialBase):
     def read(self, size=1):
         if not self.is_open:
             raise PortNotOpenError()
+        return self.read_within(size, self._timeout)
+
+    def read_within(self, size: int, timeout: float | None) -> bytes:
+        """Up to ``size`` bytes, waiting until the wire model says the last of them has arrived or ``timeout``
+        (s; None: no limit) has passed, whichever is first: what ``read`` does with the port's timeout.
+
+        (A timeout-0 port, as the vendor SDKs and the drivers open it, returns at once and is polled instead: on
+        this shared VM a thread that sleeps through a reply's wire time came back 10-60 us later than one that
+        polled, which is a Feetech cycle's whole margin.)
+        """
+        if not self.is_open:
+            raise PortNotOpenError()
         bus = self._bus
         data = bus.read(size)
-        if len(data) >= size or self._timeout == 0:
+        if len(data) >= size or timeout == 0:
             return data
         out = bytearray(data)
-        deadline = None if self._timeout is None else time.perf_counter() + self._timeout
+        deadline = None if timeout is None else time.perf_counter() + timeout
         while len(out) < size:
-            nxt = bus.next_arrival()
+            # wait for the last byte asked for, not the next one: one wake-up per read, not one per byte
+            nxt = bus.arrival_of(size - len(out))
             now = time.perf_counter()
             if deadline is not None and now >= deadline:
                 break

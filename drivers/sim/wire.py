@@ -11,8 +11,8 @@ import time
 from collections import deque
 from contextlib import contextmanager
 
-#: how long before a due time :func:`wait_until` stops sleeping and spins: time.sleep overshoots by 50-100 us on
-#: a loaded VM, which at 1 Mbaud is 5 to 10 bytes of wire time and would cost a timed bus 10 % of its rate
+#: how long before a due time :func:`wait_until` stops sleeping and spins: with the timer slack cut to 1 us a sleep
+#: still overshoots by ~30 us (p90 ~50 us) on this kind of VM; at 1 Mbaud that is 3 to 5 bytes of wire time
 SPIN_S = 250e-6
 
 #: gap (s) after which a queued reply no longer belongs to the train before it: longer than any return delay
@@ -50,10 +50,12 @@ def precise_timers(slack_ns: int = 1000):
 
 
 def wait_until(due: float, clock=time.perf_counter) -> None:
-    """Block until ``clock()`` reaches ``due`` (s): sleep most of the way, spin the last :data:`SPIN_S`."""
+    """Block until ``clock()`` reaches ``due`` (s): sleep most of the way (timer slack cut, see
+    :func:`precise_timers`), spin the last :data:`SPIN_S`."""
     left = due - clock()
     if left > SPIN_S:
-        time.sleep(left - SPIN_S)
+        with precise_timers():
+            time.sleep(left - SPIN_S)
     while clock() < due:
         pass
 
@@ -133,6 +135,20 @@ class Wire:
         if self.arrived:
             return self.clock()
         return self.segments[0][1] if self.segments else None
+
+    def arrival_of(self, count: int) -> float | None:
+        """When ``count`` bytes (counting those already arrived) will have arrived, or, when fewer are on the way,
+        when the last of them will; None when nothing is on the way."""
+        left = count - len(self.arrived)
+        if left <= 0:
+            return self.clock()
+        end = None
+        for data, t0, bt in self.segments:
+            if left <= len(data):
+                return t0 + (left - 1) * bt
+            left -= len(data)
+            end = t0 + (len(data) - 1) * bt
+        return end
 
     def next_complete(self) -> float | None:
         """When the oldest reply still on the wire will have arrived whole (None when nothing is on the way)."""
