@@ -109,7 +109,7 @@ class PtyEndpoint:
                         bus.write(data, at=seen)
                     continue              # a new request may have queued more replies: look again
                 if due is not None:
-                    while wire_clock() < due:
+                    while wire_clock() < due and not self._stop.is_set():
                         pass
 
     def stop(self) -> None:

@@ -3,11 +3,12 @@
 A fake wire clock makes the arrival times exact, so these are checks of the schedule, not of this machine's speed.
 """
 import dynamixel_sdk as dxl
+import pytest
 
 import drivers.sim as sim
 from drivers.codec import dynamixel2 as dx
 from drivers.codec import feetech as ft
-from drivers.sim import SimBus
+from drivers.sim import PtyEndpoint, SimBus
 
 from .conftest import FakeClock
 
@@ -93,3 +94,63 @@ def test_sdk_reads_succeed_on_a_timed_wire():
         assert sim.bus_for_url(url).wire.timing
     finally:
         sim.forget(url)
+
+
+# --- what an endpoint hands over: whole replies, never before the wire has delivered them ----------------------
+
+def test_whole_replies_are_handed_over_only_once_every_byte_has_arrived():
+    bus, wire = timed_bus("feetech-sts", "sts3215", "1-3", delay=0)
+    bus.write(ft.sync_read(56, 2, [1, 2, 3]))               # 11 bytes out, then 3 replies of 8
+    first = (11 + 8) * 10 * US
+    assert bus.train_due() == pytest.approx((11 + 24) * 10 * US)
+    wire.t = first - 1e-9                                   # 7 bytes of the first reply are in: not a packet yet
+    assert bus.read_whole() == b""
+    wire.t = first + 1e-9
+    got = bus.read_whole()
+    assert len(got) == 8 and ft.decode_status(got).id == 1
+    wire.t = (11 + 24) * 10 * US + 1e-9
+    assert [ft.decode_status(f).id for f in ft.split(bus.read_whole())[0]] == [2, 3]
+    assert bus.train_due() is None
+
+
+def test_a_late_reply_does_not_hold_back_the_one_before_it():
+    from drivers.sim.wire import Wire
+    clock = FakeClock()
+    w = Wire(clock, 1_000_000, True)
+    w.reply(b"A" * 8, 0.0)                                  # on time: bytes at 10..80 us
+    w.reply(b"B" * 8, 0.0, late=0.05)                       # the next one comes 50 ms late
+    assert w.train_due() == pytest.approx(80 * US)
+    clock.t = 80 * US + 1e-9
+    assert w.take_whole() == b"A" * 8
+    assert w.train_due() == pytest.approx(0.05 + 160 * US)
+    clock.t = 0.05 + 160 * US - 1e-9
+    assert w.take_whole() == b""
+    clock.t = 0.05 + 160 * US + 1e-9
+    assert w.take_whole() == b"B" * 8
+
+
+def test_the_pty_endpoint_writes_a_timed_reply_when_it_is_due_and_not_before():
+    import os
+    import select
+    import tty
+    wire = FakeClock()
+    bus = SimBus("feetech-sts", "sts3215", "1-6", wire_clock=wire, wire_timing=True)
+    for s in bus.servos:
+        s.set("Return_Delay_Time", 0)
+    with PtyEndpoint(bus) as ep:
+        fd = os.open(ep.path, os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        try:
+            tty.setraw(fd)
+            os.write(fd, ft.sync_read(56, 2, range(1, 7)))  # 14 bytes out, 6 replies of 8 back: due at 620 us
+            due = (14 + 48) * 10 * US
+            for t in (0.0, due - 10 * US, due - 1e-9):      # the endpoint has seen it; the wire has not delivered
+                wire.t = t
+                assert not select.select([fd], [], [], 0.05)[0]
+            wire.t = due + 1e-9
+            got = b""
+            while len(got) < 48 and select.select([fd], [], [], 2.0)[0]:
+                got += os.read(fd, 100)
+            frames = ft.split(got)[0]
+            assert [ft.decode_status(f).id for f in frames] == [1, 2, 3, 4, 5, 6]
+        finally:
+            os.close(fd)
