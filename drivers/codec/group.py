@@ -83,6 +83,7 @@ class SyncRead:
             self.err_at, self.data_at = 4, 5
             # ~(ID + LEN + ERR + DATA) is the checksum, so with FF FF a whole row sums to 0xFD modulo 256
             self._sums = b"\xfd" * n
+            self._starts = range(0, n * row, row) if n <= 8 else None
         self.heads = heads
         self.n = n
         self.reply_len = n * row
@@ -97,15 +98,19 @@ class SyncRead:
         for k, want in self.heads:
             if buf[k::row] != want:
                 return None
-        a = np.frombuffer(buf, np.uint8).reshape(self.n, row)
         if self.protocol == "dynamixel2":
+            a = np.frombuffer(buf, np.uint8).reshape(self.n, row)
             res = np.bitwise_xor.reduce(self._vary[a[:, 8:] + self._offsets], axis=1)
             if res.tobytes() != self._fixed:
                 return None
-        elif a.sum(axis=1, dtype=np.uint8).tobytes() != self._sums:
+        elif self._starts is not None:
+            for k in self._starts:   # a few rows: cheaper in Python than numpy's per-call cost
+                if sum(buf[k:k + row]) & 0xFF != 0xFD:
+                    return None
+        elif np.frombuffer(buf, np.uint8).reshape(self.n, row).sum(axis=1, dtype=np.uint8).tobytes() != self._sums:
             return None
         if self.dtype is None:
-            return a[:, self.data_at:self.data_at + self.size]
+            return np.frombuffer(buf, np.uint8).reshape(self.n, row)[:, self.data_at:self.data_at + self.size]
         return np.ndarray((self.n,), self.dtype, buf, self.data_at, (row,)).astype(np.int64)
 
     def errors(self, buf: bytes) -> bytes:

@@ -21,8 +21,8 @@ from ..errors import BusError
 from .wire import precise_timers
 
 #: how long before a reply train is due the serving loop stops sleeping and spins: with 1 us timer slack a timed
-#: select still wakes ~30 us late on this kind of VM (p90 ~50 us)
-DELIVER_SPIN_S = 60e-6
+#: select still wakes ~30 us late on this kind of VM, and one in ten wake-ups more than 60 us late
+DELIVER_SPIN_S = 100e-6
 
 _SERVING = [0, None]     # endpoints served from threads in this process, the switch interval before the first
 _SERVING_LOCK = threading.Lock()
@@ -79,13 +79,8 @@ class PtyEndpoint:
         with precise_timers():
             while not stop.is_set() and not self._stop.is_set():
                 out = bus.read_whole()
-                while out:
-                    try:
-                        n = os.write(master, out)
-                    except BlockingIOError:
-                        select.select([], [master], [], 0.05)
-                        continue
-                    out = out[n:]
+                if out:
+                    self._send(out)
                 due = bus.train_due()
                 timeout = 0.2 if due is None else max(0.0, due - wire_clock() - DELIVER_SPIN_S)
                 try:
@@ -111,6 +106,19 @@ class PtyEndpoint:
                 if due is not None:
                     while wire_clock() < due and not self._stop.is_set():
                         pass
+                    out = bus.read_whole()
+                    if out:           # at once: the top of the loop would cost the reply a few more us
+                        self._send(out)
+
+    def _send(self, out: bytes) -> None:
+        master = self.master
+        while out:
+            try:
+                n = os.write(master, out)
+            except BlockingIOError:
+                select.select([], [master], [], 0.05)
+                continue
+            out = out[n:]
 
     def stop(self) -> None:
         self._stop.set()
