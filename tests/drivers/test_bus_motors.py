@@ -194,6 +194,7 @@ def test_a_killed_process_still_leaves_torque_off():
     import signal
     import subprocess
     import sys
+    import time
     from pathlib import Path
 
     from drivers.sim import PtyEndpoint
@@ -202,12 +203,20 @@ def test_a_killed_process_still_leaves_torque_off():
     root = Path(__file__).resolve().parents[2]
     p = subprocess.Popen([sys.executable, "-c", CLIENT, ep.path], stdout=subprocess.PIPE, text=True, cwd=root,
                          env=dict(os.environ, PYTHONPATH=str(root)))
+    def soon(check):
+        # torque on/off goes out as a sync write, which nothing answers: the client can print or exit before this
+        # process's serving thread has taken the bytes off the pty (on a loaded machine, tens of ms later)
+        t_end = time.monotonic() + 5.0
+        while not check() and time.monotonic() < t_end:
+            time.sleep(0.005)
+        return check()
+
     try:
         assert p.stdout.readline().strip() == "enabled"
-        assert sim.servo(1).torque
+        assert soon(lambda: sim.servo(1).torque)
         p.send_signal(signal.SIGTERM)
         p.wait(timeout=20)
-        assert not sim.servo(1).torque
+        assert soon(lambda: not sim.servo(1).torque)
     finally:
         if p.poll() is None:
             p.kill()
