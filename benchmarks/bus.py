@@ -193,8 +193,8 @@ def raw_cycle(bus, ids, goals, timing):
         want = 8 * n
     req, wr = bytes(req), bytes(wr)
     ser = h.ser
-    # Like the driver, sleep through most of the replies' wire time rather than spin: on a shared machine a
-    # spinning loop is the one the scheduler makes wait.
+    # Sleep through most of the replies' wire time rather than spin: on a shared machine a spinning loop is the
+    # one the scheduler makes wait. (The driver waits in select on a pty and polls an in-process port.)
     nap = max(0.0, (len(req) + want) * 10.0 / bus.baud - 4e-4) if timing else 0.0
 
     def cycle():
@@ -264,6 +264,7 @@ def run_one(protocol, transport, n, timing, seconds):
 def main():
     quick = "--quick" in sys.argv
     seconds = 0.4 if quick else 1.5
+    load_start = os.getloadavg()
     rows = []
     for protocol in SETUPS:
         for transport in ("in-process", "pty"):
@@ -280,7 +281,9 @@ def main():
             if "driver_ms_per_cycle" in r:
                 goals.setdefault("no_wire_timing_<=0.3ms_driver_at_20", {})[key] = r["driver_ms_per_cycle"] <= 0.3
     print(json.dumps({"benchmark": "bus", "baud": BAUD, "return_delay_s": 0.0, "cycle": "sync read Present_Position "
-                      "+ sync write Goal_Position", "results": rows, "goals_met": goals, "machine": machine()}, indent=1))
+                      "+ sync write Goal_Position", "results": rows, "goals_met": goals,
+                      "machine": {**machine(), "load_average_start": [round(x, 2) for x in load_start],
+                                  "load_average_end": [round(x, 2) for x in os.getloadavg()]}}, indent=1))
 
 
 if __name__ == "__main__":
