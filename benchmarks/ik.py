@@ -2,8 +2,9 @@
 
     .venv/bin/python benchmarks/ik.py [--n 100000] [--ikpy 100]
 
-Both backends run in the same process: "batch"/"single" are the default Limb (the numba kernel), "numpy_reference"
-the numpy path on the same targets. The first numba call of a fresh machine compiles the kernel (~10 s, cached on
+Both backends run in the same process: "batch"/"single" are the default Limb (the numba kernel, one thread per
+core for a big batch), "numpy_reference" the numpy path on the same targets; the "_1_thread" rows are the same
+batches on one thread. The first numba call of a fresh machine compiles the kernel (~10 s, cached on
 disk afterwards); it is warmed before any timing.
 
 Targets are end positions (and orientations) of random poses within the skeleton's joint limits, so every one is
@@ -91,15 +92,16 @@ def main():
     sk = humanoid(1)
     limb = Limb(sk, "l_hip", "l_knee", "l_talocrural", backend="numba")
     free = Limb(sk, "l_hip", "l_knee", "l_talocrural", limits=False, backend="numba")
-    npl = Limb(sk, "l_hip", "l_knee", "l_talocrural", backend="numpy")
-    npfree = Limb(sk, "l_hip", "l_knee", "l_talocrural", limits=False, backend="numpy")
+    npl = Limb(sk, "l_hip", "l_knee", "l_talocrural", backend="numpy", workers=1)
+    npfree = Limb(sk, "l_hip", "l_knee", "l_talocrural", limits=False, backend="numpy", workers=1)
     x, g, q0 = random_poses(limb, args.n, rng, with_q=True)
     knee = limb.middle(q0)
     import numba
     out = {"machine": {"nproc": os.cpu_count(), "python": platform.python_version(), "numpy": np.__version__,
                        "numba": numba.__version__,
                        "platform": platform.platform(), "load_average_at_start": os.getloadavg()},
-           "chain": "H-Anim LOA1 left leg (l_hip XZY, l_knee x, l_talocrural XZY), skeleton limits", "batch": {},
+           "chain": "H-Anim LOA1 left leg (l_hip XZY, l_knee x, l_talocrural XZY), skeleton limits",
+           "default_workers": limb.workers, "batch": {},
            "numpy_reference": {"batch": {}, "single": {}}}
 
     # free swivel (middle of the longest feasible run: every target builds its arcs), then the reference-knee mode
@@ -122,13 +124,15 @@ def main():
         qn = npl.solve(x, gg, reference=ref)[0] if lb is limb else npfree.solve(x, gg, reference=ref)[0]
         out["batch"][label]["max_abs_diff_vs_numpy_q"] = float(np.abs(lb.solve(x, gg, reference=ref)[0] - qn).max())
 
-    # the same free-swivel batches on two threads (numpy releases the GIL in its loops; the machine's two cores are
-    # shared with whatever else runs, so this shows the headroom, not a guaranteed gain)
-    for backend, dest in (("numba", out["batch"]), ("numpy", out["numpy_reference"]["batch"])):
-        two = Limb(sk, "l_hip", "l_knee", "l_talocrural", workers=2, backend=backend)
-        for label, gg in (("position_2_threads", None), ("position_orientation_2_threads", g)):
-            t = best_of(lambda: two.solve(x, gg))
-            dest[label] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t}
+    # the default batches above use one thread per core (the kernel releases the GIL; on a shared machine the
+    # other core may be busy, so these show what one core does), and the numpy path on as many threads
+    one = Limb(sk, "l_hip", "l_knee", "l_talocrural", workers=1, backend="numba")
+    nthreads = Limb(sk, "l_hip", "l_knee", "l_talocrural", backend="numpy")
+    for b, dest, suffix in ((one, out["batch"], "_1_thread"),
+                            (nthreads, out["numpy_reference"]["batch"], f"_{nthreads.workers}_threads")):
+        for label, gg in (("position", None), ("position_orientation", g)):
+            t = best_of(lambda: b.solve(x, gg))
+            dest[label + suffix] = {"n": args.n, "seconds": t, "solves_per_s": args.n / t}
 
     # where a batch's time goes: ns per target of each stage, one cache-sized chunk
     stages = {}
@@ -203,16 +207,16 @@ def main():
     out["ratio"].update({
         **{f"numpy_single_{lab}_speedup_vs_ikpy": ref[lab]["seconds_per_solve"] / npr["single"][lab]["seconds_per_solve"]
            for lab in ("position", "position_orientation")},
-        **{f"numba_vs_numpy_batch_{lab}": out["batch"][lab]["solves_per_s"] / npr["batch"][lab]["solves_per_s"]
-           for lab in ("position", "position_orientation", "position_2_threads", "position_orientation_2_threads")},
+        **{f"numba_vs_numpy_batch_{lab}_1_thread_each": out["batch"][lab + "_1_thread"]["solves_per_s"]
+           / npr["batch"][lab]["solves_per_s"] for lab in ("position", "position_orientation")},
         **{f"numba_vs_numpy_single_{lab}": npr["single"][lab]["seconds_per_solve"] / single[lab]["seconds_per_solve"]
            for lab in ("position", "position_orientation")}})
     # issue 4's goals
     goals = {"batch_solves_per_s": 2e6, "single_speedup_vs_ikpy": 500.0}
     out["goals"] = {**goals, "met": {
         **{f"batch_{lab}": out["batch"][lab]["solves_per_s"] >= goals["batch_solves_per_s"]
-           for lab in ("position", "position_orientation", "position_no_limits", "position_2_threads",
-                       "position_orientation_2_threads")},
+           for lab in ("position", "position_orientation", "position_no_limits", "position_1_thread",
+                       "position_orientation_1_thread")},
         **{f"single_{lab}": out["ratio"][f"single_{lab}_speedup_vs_ikpy"] >= goals["single_speedup_vs_ikpy"]
            for lab in ("position", "position_orientation")}}}
     out["machine"]["load_average_at_end"] = os.getloadavg()

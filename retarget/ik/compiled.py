@@ -88,7 +88,9 @@ def prepare(limb, g, orientations, swivel, reference, base):
         g = np.einsum("nji,nj->ni", rot, g - origin)
     goal = None
     if orientations is not None:
-        goal = rotations(orientations, n)
+        # the kernel tests every row is a rotation (and leaves a bad one to be explained, see Limb); with a base
+        # the rows are turned first, so they are tested here as given
+        goal = rotations(orientations, n, check=base is not None)
         if rot is not None:
             goal = np.swapaxes(rot, -1, -2) @ goal
         goal = _c(goal)

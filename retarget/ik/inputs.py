@@ -39,8 +39,29 @@ def points(p, n: int, what: str) -> np.ndarray:
     return np.broadcast_to(p, (n, 3)) if p.shape[0] == 1 else p
 
 
-def rotations(o, n: int, what: str = "orientations") -> np.ndarray:
-    """(N, 3, 3) matrices or (N, 4) quaternions (w, x, y, z), or one of either -> (N, 3, 3)."""
+def first_non_rotation(o: np.ndarray) -> int:
+    """Index of the first of the matrices o (N, 3, 3) that is not a rotation (orthonormal to 1e-6, determinant
+    positive), or -1 when all are."""
+    if not len(o):
+        return -1
+    off = np.abs(np.einsum("nki,nkj->nij", o, o) - np.eye(3)).max(axis=(1, 2))
+    # the determinant written out: np.linalg.det's LAPACK call per 3x3 costs more than the arithmetic
+    det = (o[:, 0, 0] * (o[:, 1, 1] * o[:, 2, 2] - o[:, 1, 2] * o[:, 2, 1])
+           - o[:, 0, 1] * (o[:, 1, 0] * o[:, 2, 2] - o[:, 1, 2] * o[:, 2, 0])
+           + o[:, 0, 2] * (o[:, 1, 0] * o[:, 2, 1] - o[:, 1, 1] * o[:, 2, 0]))
+    bad = (off > 1e-6) | (det < 0)
+    return int(np.argmax(bad)) if bad.any() else -1
+
+
+def not_rotation(what: str, row: int) -> RetargetError:
+    return RetargetError(f"{what} must be rotation matrices (orthonormal, determinant +1); row {row} is not")
+
+
+def rotations(o, n: int, what: str = "orientations", check: bool = True) -> np.ndarray:
+    """(N, 3, 3) matrices or (N, 4) quaternions (w, x, y, z), or one of either -> (N, 3, 3).
+
+    ``check=False`` leaves out the rotation test (shape and finiteness are still checked), for a caller that
+    tests each row itself (the compiled kernel does) and explains a bad one with :func:`first_non_rotation`."""
     o = np.asarray(o, float)
     if o.shape[-1:] == (4,):
         _finite(o.reshape(-1, 4), what)
@@ -50,15 +71,10 @@ def rotations(o, n: int, what: str = "orientations") -> np.ndarray:
     if o.shape[-2:] != (3, 3):
         raise RetargetError(f"{what} must be (N, 3, 3) matrices or (N, 4) quaternions, got shape {o.shape}")
     o = _finite(o.reshape(-1, 3, 3), what)
-    off = np.abs(np.einsum("nki,nkj->nij", o, o) - np.eye(3)).max(axis=(1, 2)) if len(o) else np.zeros(0)
-    # the determinant written out: np.linalg.det's LAPACK call per 3x3 costs more than the arithmetic
-    det = (o[:, 0, 0] * (o[:, 1, 1] * o[:, 2, 2] - o[:, 1, 2] * o[:, 2, 1])
-           - o[:, 0, 1] * (o[:, 1, 0] * o[:, 2, 2] - o[:, 1, 2] * o[:, 2, 0])
-           + o[:, 0, 2] * (o[:, 1, 0] * o[:, 2, 1] - o[:, 1, 1] * o[:, 2, 0]))
-    bad = (off > 1e-6) | (det < 0)
-    if bad.any():
-        raise RetargetError(f"{what} must be rotation matrices (orthonormal, determinant +1); row "
-                            f"{int(np.argmax(bad))} is not")
+    if check:
+        bad = first_non_rotation(o)
+        if bad >= 0:
+            raise not_rotation(what, bad)
     if o.shape[0] == 1:
         return np.broadcast_to(o, (n, 3, 3))
     if o.shape[0] != n:

@@ -14,6 +14,7 @@ exactly what rig.fk takes (world(j) = world(parent) @ T(offset_j) @ R_j), ready 
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -24,7 +25,7 @@ from rig.skeleton import Skeleton
 from ..errors import RetargetError
 from . import compiled
 from .fast import ScalarLimb, is_rotation, solve_one
-from .inputs import points, rotation_between, rotations
+from .inputs import first_non_rotation, not_rotation, points, rotation_between, rotations
 from .inputs import targets as targets_of
 from .quat import to_quat
 from .spherical import SphericalLimits
@@ -120,7 +121,8 @@ class Limb:
                         middle joint points when the limb bends at mid-range with no twist (knees forward, elbows
                         back), which mirrors between left and right limbs
     side                +1 left, -1 right; default from the name prefix (l_/r_) or the side of the body
-    workers             threads for batches above :data:`CHUNK` targets (numpy and the kernel release the GIL)
+    workers             threads for batches of at least 2 :data:`CHUNK` targets (numpy and the kernel release
+                        the GIL); default (None) one per CPU core, 1 for none
     backend             "numba" (compiled kernel, :mod:`.kernel`; the default where numba is installed) or
                         "numpy" (the reference implementation); aiming and two-axis joints always use numpy;
                         default :data:`DEFAULT_BACKEND`
@@ -128,7 +130,7 @@ class Limb:
 
     def __init__(self, skeleton: Skeleton, root: str, middle: str, end: str, *, orders=("XZY", "XZY"),
                  root_limits=None, end_limits=None, hinge_limits=None, limits: bool = True, projection=None,
-                 side: float | None = None, workers: int = 1, backend: str | None = None):
+                 side: float | None = None, workers: int | None = None, backend: str | None = None):
         if backend is None:
             backend = DEFAULT_BACKEND
         if backend not in ("numba", "numpy"):
@@ -137,7 +139,7 @@ class Limb:
             raise RetargetError("backend 'numba' needs the numba package")
         self.backend = backend
         self.skeleton = skeleton
-        self.workers = int(workers)
+        self.workers = max(1, os.cpu_count() or 1) if workers is None else int(workers)
         self.joints = [skeleton.index(root), skeleton.index(middle), skeleton.index(end)]
         r, m, e = self.joints
         self.names = [skeleton.names[j] for j in self.joints]
@@ -312,9 +314,12 @@ class Limb:
             out = cl.run(g, goal, oriented, sw, ref)
         q, reached, miss, ok, psi, angles, err, ori, redo = out
         if redo.any():
-            # no feasible swivel on the first hinge angle, or an angle to clip onto a limit: the numpy path's
-            # second-hinge and least-violation machinery, on those rows only
+            # no feasible swivel on the first hinge angle, an angle to clip onto a limit, or an orientation that
+            # is not a rotation (named here by its row in the whole batch): the numpy path's second-hinge and
+            # least-violation machinery, on those rows only
             idx = np.flatnonzero(redo)
+            if goal is not None and (bad := first_non_rotation(goal[idx])) >= 0:
+                raise not_rotation("orientations", int(idx[bad]))
             qr, ir = self._solve_numpy(g[idx], None if goal is None else goal[idx], None, None,
                                        None if sw is None else sw[idx], None if ref is None else ref[idx], None)
             q[idx], reached[idx], miss[idx], ok[idx] = qr, ir.reached, ir.miss, ir.limits_ok

@@ -67,7 +67,7 @@ class ServoLimb(Limb):
     """
 
     def __init__(self, profile: Profile, root: str, middle: str, end: str, *, projection=None,
-                 side: float | None = None, workers: int = 1, backend: str | None = None):
+                 side: float | None = None, workers: int | None = None, backend: str | None = None):
         self.profile = profile
         ra, rx = _joint_axes(profile, root, range(2, 4))
         ma, mx = _joint_axes(profile, middle, range(1, 2))

@@ -347,6 +347,19 @@ def test_bad_inputs_are_one_clear_error(call, message):
         call(limb_of("l_leg"))
 
 
+def test_a_bad_orientation_in_a_batch_is_named_by_its_row():
+    limb = limb_of("l_leg")
+    q0, g = random_poses(limb, 40, np.random.default_rng(3))
+    x, g = limb.forward(q0), np.array(g)
+    g[27] *= 1.01                      # scaled: not orthonormal
+    with pytest.raises(RetargetError, match="row 27 is not"):
+        limb.solve(x, g)
+    g[27] /= 1.01
+    g[31] = g[31] @ np.diag([1.0, 1.0, -1.0])   # a reflection
+    with pytest.raises(RetargetError, match="row 31 is not"):
+        limb.solve(x, g)
+
+
 def test_aiming_within_limits_is_exact_when_flagged_ok():
     rng = np.random.default_rng(6)
     limb = limb_of("r_arm")

@@ -1,0 +1,198 @@
+"""The compiled swivel rule (:func:`choose`): :func:`.swivel.choose_swivel` for one target, with points for angles.
+
+The numpy path (:mod:`.swivel`) turns every root of every limit function into an angle (an acos and an atan2), sorts
+them, and walks the arcs between them. Here the roots stay points on the unit circle: the roots of
+``f = a cos psi + b sin psi + c = r cos(psi - d) + c`` are the direction (a, b) / r turned by +-w with
+cos w = -c / r, two square roots and a division. Points are ordered by an octant key (a monotone stand-in for the
+angle, no division), and which limits hold on each arc follows from the roots passed on the way round: f turns
+positive at d - w and negative at d + w, and a function with no two distinct roots keeps the sign of c all round.
+Nothing is evaluated at trial angles. Runs of feasible arcs are compared by the same octant key of the turn from
+their start to their end, and the one answer is the only angle computed (the middle of the longest run, one atan2,
+its cosine and sine handed back so the caller needs no sincos).
+
+The answers are the numpy path's up to rounding (1e-14 rad); ties between runs of equal length to the last few
+bits may go either way.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .kernel_math import TWO_PI, jit, jit_inline, wrap
+
+_REPS = 1e-14          # swivel.py's root epsilon
+_ARC = 1e-12           # arcs shorter than this are rounding between coincident roots
+_TANGENT = 1e-12       # sin w below which a function's two roots are one (it only touches zero); above it
+                       # the two keys differ by far more than their tags can move them
+_S = math.sqrt(0.5)
+TURN = 8.0 * _S        # the octant key of a whole turn
+_TAG = np.int64(63)    # low bits of a key's pattern that carry its root's slot
+
+
+@jit_inline
+def octant_key(x, y):
+    """A monotone stand-in for the angle of the unit vector (x, y), in [0, 8 sqrt(1/2)) over [0, 2 pi).
+
+    In each octant it is the coordinate that changes fastest there (|slope| >= sqrt(1/2) per radian, so keys
+    resolve angles to ~1e-16 everywhere), offset to join the next octant's."""
+    # written as selects of cheap values, which compile to branch-free code: the octant of a root is random
+    k1 = y if x >= 0.0 else 4.0 * _S - y
+    k1 = k1 + TURN if k1 < 0.0 else k1
+    k2 = 2.0 * _S - x if y > 0.0 else 6.0 * _S + x
+    return k1 if abs(x) >= abs(y) else k2
+
+
+@jit_inline
+def signs_at(fa, fb, fc, e, c, s):
+    """Sign pattern of the limit functions at (cos psi, sin psi) = (c, s): bit i set where function i > 0."""
+    key = 0
+    for i in range(e):
+        v = fa[i] * c
+        v += fb[i] * s
+        v += fc[i]
+        if v > 0:
+            key |= 1 << i
+    return key
+
+
+@jit
+def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
+    """The swivel of one target: out[:] = (psi, cos psi, sin psi); returns False where no angle is within every
+    limit (the caller then takes the numpy path's least-violation search).
+
+    fa, fb, fc (E,) the limit functions' coefficients; table[toff + pattern] whether a sign pattern is within the
+    limits; pref the requested swivel (has_pref) or the free one (the middle of the longest feasible run).
+    Work arrays: rx, ry (2E,) the root points by slot (2i + 1: d - w of function i, 2i: its d + w); keyf and
+    bits (4E,) one buffer as float64 and int64: the keys of the m roots found, then their slots in angle order
+    with their untagged keys in the upper half.
+    """
+    cp, sp = 1.0, 0.0
+    if has_pref:
+        cp, sp = math.cos(pref), math.sin(pref)
+    out[0], out[1], out[2] = (pref, cp, sp) if has_pref else (0.0, 1.0, 0.0)
+    if e == 0:
+        return True
+    if has_pref and table[toff + signs_at(fa, fb, fc, e, cp, sp)]:
+        return True
+    const = 0          # signs of the functions without two distinct roots
+    m = 0
+    for i in range(e):
+        # branch-free: every function's roots are computed and written, and kept (m advanced) only where real
+        a, b, c = fa[i], fb[i], fc[i]
+        r = math.sqrt(a * a + b * b)
+        rr = max(r, _REPS)
+        cw = -c / rr                     # the numpy path's ratio, so both find the same roots
+        sw = math.sqrt(max(1.0 - cw * cw, 0.0))
+        ok = (r > _REPS) & (abs(cw) <= 1.0) & (sw > _TANGENT)
+        inv = 1.0 / rr
+        dx, dy = a * inv, b * inv
+        x0, y0 = dx * cw - dy * sw, dy * cw + dx * sw     # d + w: f turns negative
+        x1, y1 = dx * cw + dy * sw, dy * cw - dx * sw     # d - w: f turns positive
+        rx[2 * i], ry[2 * i], rx[2 * i + 1], ry[2 * i + 1] = x0, y0, x1, y1
+        # keys carry their slot in the lowest 6 bits (non-negative floats order as their bit patterns, and no
+        # two are then equal); the tag moves a key by < 64 ulps of 8: ~6e-14
+        keyf[m] = octant_key(x0, y0)
+        keyf[m + 1] = octant_key(x1, y1)
+        bits[m] = (bits[m] & ~_TAG) | (2 * i)
+        bits[m + 1] = (bits[m + 1] & ~_TAG) | (2 * i + 1)
+        m += 2 * ok
+        const |= ((not ok) & (c > 0.0)) << i
+    if m == 0:
+        # one arc, the whole turn
+        return table[toff + const]
+    # rank by counting (no data-dependent branches, where sorting a dozen keys mispredicts half its compares),
+    # into the upper half of the buffer: order[k] = slot of the k-th root by angle
+    for i in range(m):
+        bi = bits[i]
+        rank = 0
+        for j in range(m):
+            rank += bits[j] < bi
+        bits[e * 2 + rank] = bi
+    o = 2 * e
+    for k in range(m):
+        b = bits[o + k]
+        bits[k] = b & _TAG
+        bits[o + k] = b & ~_TAG          # the key, untagged, as keyf[o + k]
+    # arc k runs from root k to root k + 1 (the last one round the turn to root 0); the signs on the arc before
+    # root 0 are each function as its last root left it
+    state = const
+    for k in range(m):
+        sl = bits[k]
+        i = sl >> 1
+        state = (state & ~(1 << i)) | ((sl & 1) << i)
+    # A breaker is an arc of real length outside a limit; runs are walked once round from the first one on.
+    first_breaker = -1
+    for k in range(m):
+        sl = bits[k]
+        i = sl >> 1
+        state = (state & ~(1 << i)) | ((sl & 1) << i)
+        nxt = keyf[o + k + 1] if k < m - 1 else keyf[o] + TURN
+        if nxt - keyf[o + k] > _ARC and not table[toff + state]:
+            first_breaker = k
+            break
+    if first_breaker < 0:               # every angle is feasible
+        return True
+    best = -1.0
+    b0 = b1 = -1
+    near_d = np.inf
+    near = 0.0
+    run0 = run1 = -1
+    k = first_breaker
+    for _ in range(m):
+        k = k + 1 if k < m - 1 else 0
+        sl = bits[k]
+        i = sl >> 1
+        state = (state & ~(1 << i)) | ((sl & 1) << i)
+        k1 = k + 1 if k < m - 1 else 0
+        pl = keyf[o + k1] - keyf[o + k] + (TURN if k1 == 0 else 0.0)
+        if pl <= _ARC:
+            continue
+        if table[toff + state]:
+            if run0 < 0:
+                run0 = sl
+            run1 = bits[k1]
+            continue
+        if run0 < 0:
+            continue
+        if has_pref:
+            # nearest end of a run: interior points of a run are never nearer to an outside angle than its ends
+            a0 = math.atan2(ry[run0], rx[run0])
+            a1 = math.atan2(ry[run1], rx[run1])
+            ds = abs(wrap(pref - a0))
+            de = abs(wrap(pref - a1))
+            if min(ds, de) < near_d:
+                near_d = min(ds, de)
+                near = a1 if de < ds else a0
+        else:
+            # the run's length, as the octant key of the turn from its start to its end
+            ln = octant_key(rx[run0] * rx[run1] + ry[run0] * ry[run1], rx[run0] * ry[run1] - ry[run0] * rx[run1])
+            if ln > best:
+                best, b0, b1 = ln, run0, run1
+        run0 = -1
+    if has_pref:
+        if near_d == np.inf:
+            return False
+        psi = wrap(near)
+        out[0], out[1], out[2] = psi, math.cos(psi), math.sin(psi)
+        return True
+    if b0 < 0:
+        return False
+    # the middle of the longest run: the bisector of its ends (turned round when the run passes a half turn);
+    # near a half turn the bisector is too short to trust and the angles are taken
+    mx, my = rx[b0] + rx[b1], ry[b0] + ry[b1]
+    if best > 4.0 * _S:
+        mx, my = -mx, -my
+    nm = mx * mx + my * my
+    if nm >= 1e-2:
+        inv = 1.0 / math.sqrt(nm)
+        out[0], out[1], out[2] = math.atan2(my, mx), mx * inv, my * inv
+        if out[0] >= math.pi:            # wrap's [-pi, pi)
+            out[0] -= TWO_PI
+        return True
+    turn = math.atan2(rx[b0] * ry[b1] - ry[b0] * rx[b1], rx[b0] * rx[b1] + ry[b0] * ry[b1])
+    if turn < 0.0:
+        turn += TWO_PI
+    psi = wrap(math.atan2(ry[b1], rx[b1]) - 0.5 * turn)
+    out[0], out[1], out[2] = psi, math.cos(psi), math.sin(psi)
+    return True
