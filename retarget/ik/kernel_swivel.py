@@ -75,7 +75,9 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
         return True
     if has_pref and table[toff + signs_at(fa, fb, fc, e, cp, sp)]:
         return True
-    const = 0          # signs of the functions without two distinct roots
+    # the signs on the arc before the first root (each function as the later of its roots left it: set where its
+    # d - w comes after its d + w), and all round for a function without two distinct roots: the sign of c
+    state = 0
     m = 0
     for i in range(e):
         # branch-free: every function's roots are computed and written, and kept (m advanced) only where real
@@ -92,15 +94,15 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
         rx[2 * i], ry[2 * i], rx[2 * i + 1], ry[2 * i + 1] = x0, y0, x1, y1
         # keys carry their slot in the lowest 6 bits (non-negative floats order as their bit patterns, and no
         # two are then equal); the tag moves a key by < 64 ulps of 8: ~6e-14
-        keyf[m] = octant_key(x0, y0)
-        keyf[m + 1] = octant_key(x1, y1)
+        k0, k1 = octant_key(x0, y0), octant_key(x1, y1)
+        keyf[m], keyf[m + 1] = k0, k1
         bits[m] = (bits[m] & ~_TAG) | (2 * i)
         bits[m + 1] = (bits[m + 1] & ~_TAG) | (2 * i + 1)
         m += 2 * ok
-        const |= ((not ok) & (c > 0.0)) << i
+        state |= ((ok & (k1 > k0)) | ((not ok) & (c > 0.0))) << i
     if m == 0:
         # one arc, the whole turn
-        return table[toff + const]
+        return table[toff + state]
     # rank by counting (no data-dependent branches, where sorting a dozen keys mispredicts half its compares),
     # into the upper half of the buffer: order[k] = slot of the k-th root by angle
     for i in range(m):
@@ -114,14 +116,7 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
         b = bits[o + k]
         bits[k] = b & _TAG
         bits[o + k] = b & ~_TAG          # the key, untagged, as keyf[o + k]
-    # arc k runs from root k to root k + 1 (the last one round the turn to root 0); the signs on the arc before
-    # root 0 are each function as its last root left it
-    state = const
-    for k in range(m):
-        sl = bits[k]
-        i = sl >> 1
-        state = (state & ~(1 << i)) | ((sl & 1) << i)
-    # A breaker is an arc of real length outside a limit; runs are walked once round from the first one on.
+    # arc k runs from root k to root k + 1 (the last one round the turn to root 0). A breaker is an arc of real length outside a limit; runs are walked once round from the first one on.
     first_breaker = -1
     for k in range(m):
         sl = bits[k]
