@@ -27,6 +27,7 @@ class Dynamixel2Bus(SdkBus):
     pkt_id, pkt_error, pkt_data = 4, 8, 9
 
     group_frame = "dynamixel2"
+    TX_MAX = 1024   # dynamixel_sdk's Protocol 2.0 TXPACKET_MAX_LEN
 
     def packet_handler(self):
         return dxl.PacketHandler(2.0)

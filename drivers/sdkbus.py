@@ -125,7 +125,7 @@ class SdkBus(Bus):
 
     # -- the control loop's two packets, framed once per group (drivers.codec.group)
     group_frame: str | None = None   # "dynamixel2" or "feetech" where the protocol's Sync Read/Write are framed here
-    TX_MAX = 250                     # the SDKs' TXPACKET_MAX_LEN: a longer group packet goes to the SDK to refuse
+    TX_MAX = 250                     # the SDK's TXPACKET_MAX_LEN: it sends no longer packet
 
     def _plan(self, cls, ids: list[int], name: str, r: Reg):
         """The SyncRead/SyncWrite for this group and register, or None where this protocol has none framed here.
@@ -138,6 +138,13 @@ class SdkBus(Bus):
             return last[2]
         if self.group_frame is None:
             return None
+        n = len(ids)
+        length = (SyncWrite.packet_length(self.group_frame, n, r.size) if cls is SyncWrite
+                  else (14 if self.group_frame == "dynamixel2" else 8) + n)
+        if length > self.TX_MAX:
+            what = "sync write" if cls is SyncWrite else "sync read"
+            raise BusError(f"a {what} of {name} to {n} servos is a {length}-byte packet, over the "
+                           f"{self.TX_MAX} bytes {self.sdk.__name__} sends: split the group")
         key = (cls, tuple(ids), r.addr, r.size, name)
         plan = self._plans.get(key)
         if plan is None:
@@ -145,8 +152,6 @@ class SdkBus(Bus):
             if cls is SyncWrite:
                 fmt = value_format(r.size, signed, order)
                 plan = SyncWrite(self.group_frame, ids, r.addr, r.size, fmt) if fmt else None
-                if plan is not None and plan.length > self.TX_MAX:
-                    plan = None
             else:
                 plan = SyncRead(self.group_frame, ids, r.addr, r.size, value_dtype(r.size, signed, order))
                 if plan.request is None:

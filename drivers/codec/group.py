@@ -77,7 +77,8 @@ class SyncRead:
             self._offsets = (np.arange(row - 8) * 256).astype(np.intp)
         else:                                            # FF FF ID LEN ERR DATA CHK
             body = [0xFE, n + 4, 0x82, addr, size, *self.ids]
-            self.request = bytes([0xFF, 0xFF, *body, ~sum(body) & 0xFF])
+            # LEN is one byte: a longer group cannot be asked for in one packet
+            self.request = bytes([0xFF, 0xFF, *body, ~sum(body) & 0xFF]) if n + 4 <= 0xFF else None
             self.row = row = 6 + size
             heads = [(0, b"\xff" * n), (1, b"\xff" * n), (2, bytes(self.ids)), (3, bytes([size + 2]) * n)]
             self.err_at, self.data_at = 4, 5
@@ -122,7 +123,13 @@ class SyncWrite:
     """A Sync Write (0x83) of ``size``-byte values at ``addr`` to ``ids``; ``fmt`` packs one value (a :mod:`struct`
     code with its byte order, e.g. ``"<H"``)."""
 
+    @staticmethod
+    def packet_length(protocol: str, n: int, size: int) -> int:
+        """Bytes on the wire of a Sync Write of ``size`` bytes to ``n`` servos."""
+        return (14 if protocol == "dynamixel2" else 8) + n * (1 + size)
+
     def __init__(self, protocol: str, ids, addr: int, size: int, fmt: str):
+        """Raises ValueError for a group too long for one packet (Feetech's LEN is one byte)."""
         self.ids = tuple(int(i) for i in ids)
         n = len(self.ids)
         self.protocol, self.addr, self.size = protocol, int(addr), int(size)
@@ -135,11 +142,10 @@ class SyncWrite:
             self.head = bytes([0xFF, 0xFF, 0xFD, 0x00, 0xFE, (plen + 3) & 0xFF, (plen + 3) >> 8, 0x83,
                                addr & 0xFF, addr >> 8, size & 0xFF, size >> 8])
             self._crc = dx.crc16(self.head)
-            self.length = 14 + n * (1 + size)
         else:
             self.head = bytes([0xFF, 0xFF, 0xFE, plen, 0x83, addr, size])
             self._sum = sum(self.head[2:])
-            self.length = 8 + n * (1 + size)
+        self.length = self.packet_length(protocol, n, size)
 
     def packet(self, values: list[int]) -> bytes | None:
         """The packet for N integer ``values`` that fit the register (the caller checked); None when it would need

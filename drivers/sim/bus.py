@@ -260,11 +260,6 @@ class SimBus:
             self.wire._flush()
             return self.wire.arrival_of(count)
 
-    def next_complete(self) -> float | None:
-        """Wire-clock time at which the oldest reply on the way will have arrived whole."""
-        with self.lock:
-            return self.wire.next_complete()
-
     def train_due(self) -> float | None:
         """Wire-clock time at which the train of replies behind the oldest one on the way will have arrived whole."""
         with self.lock:

@@ -150,15 +150,6 @@ class Wire:
             end = t0 + (len(data) - 1) * bt
         return end
 
-    def next_complete(self) -> float | None:
-        """When the oldest reply still on the wire will have arrived whole (None when nothing is on the way)."""
-        if self.arrived:
-            return self.clock()
-        if not self.segments:
-            return None
-        data, t0, bt = self.segments[0]
-        return t0 + (len(data) - 1) * bt
-
     def train_due(self) -> float | None:
         """When the replies queued back to back behind the oldest one on the way will all have arrived whole.
 

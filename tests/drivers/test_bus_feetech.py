@@ -166,3 +166,21 @@ def test_ax12_protocol1_ping_group_read_write_and_refused_goal(pty_bus):
     with pytest.raises(NoReply, match="ID 5 of 6") as e:
         bus.sync_read(ids, "Present_Position")
     assert sorted(e.value.partial) == [1, 2, 3, 4, 6]
+
+
+def test_a_group_too_long_for_one_packet_is_refused_before_anything_is_sent():
+    from drivers import BusError
+    from drivers.sim import forget, register
+    url = "sim://feetech-sts?name=long-group"
+    sim = register(url, SimBus("feetech-sts", "sts3215", "1-100"))
+    try:
+        with open_bus(url, "feetech-sts") as bus:
+            with pytest.raises(BusError, match=r"sync write of Goal_Position to 100 servos is a 308-byte packet, "
+                                               r"over the 250 bytes scservo_sdk sends: split the group"):
+                bus.sync_write(range(1, 101), "Goal_Position", 1000)
+            assert sim.stats["packets"] == 0
+            assert bus.sync_read(range(1, 81), "Present_Position").shape == (80,)   # 88 bytes: fine
+            bus.sync_write(range(1, 81), "Goal_Position", 1000)                     # 248 bytes: fine
+            assert sim.servo(80).get("Goal_Position") == 1000
+    finally:
+        forget(url)
