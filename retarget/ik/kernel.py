@@ -34,10 +34,10 @@ _LIM1, _LIM2, _Q2, _ANG2, _W = 24, 38, 52, 56, 59
 def pack(limb):
     """A Limb's constants as three flat arrays (few arguments: numba's call costs ~0.2 us per argument).
 
-    ci int64   [E, E_root, table size, term rows (E, 2), term cols (E, 2), term counts (E,)] of the root's then the
-               end's limit functions
+    ci int64   [E, E_root, table size, the matrix entries (row-major index) of the terms (E, 2)] of the root's
+               then the end's limit functions
     cf float64 [geometry (24,), root and end Euler limits (14,) each, position-only end quaternion (4,) and
-               angles (3,), term weights (E, 2), constants (E,)]
+               angles (3,), term weights (E, 2; 0 for a missing second term), constants (E,)]
     cb bool    [root sign table, both joints' sign table (root bits lowest)]
     """
     ch = limb.chain
@@ -67,7 +67,7 @@ def pack(limb):
                                     [float(lim._wrapped_lower)]]).astype(np.float64))
     ang2, _ = limb.end_limits.best_angles(limb.end_zero[None])
     e = len(cnt)
-    ci = np.array([e, e1, len(tables[0])] + list(np.ravel(rows)) + list(np.ravel(cols)) + cnt, np.int64)
+    ci = np.array([e, e1, len(tables[0])] + list(3 * np.ravel(rows) + np.ravel(cols)), np.int64)
     cf = np.concatenate([geo, lims[0], lims[1], matrix_to_quat(limb.end_zero), ang2[0], np.ravel(wts),
                          const]).astype(np.float64)
     cb = np.concatenate([tables[0], both]).astype(np.bool_)
@@ -75,20 +75,16 @@ def pack(limb):
 
 
 @jit_inline
-def _coeffs(k, ci, cf, a, b, c, out_a, out_b, out_c):
-    """Limit function k of M(psi) = a + cos b + sin c into slot k of the coefficient arrays."""
+def _coeffs(k0, k1, ci, cf, work, o, fa, fb, fc):
+    """Limit functions k0..k1 - 1 of M(psi) = a + cos b + sin c, the matrices (3, 3) flat at work[o], [o + 9] and
+    [o + 18], into the coefficient arrays: two terms each (a missing one weighs 0), no loop over terms."""
     e = ci[0]
-    va = 0.0
-    vb = 0.0
-    vc = 0.0
-    for t in range(ci[3 + 4 * e + k]):
-        r, cl, w = ci[3 + 2 * k + t], ci[3 + 2 * e + 2 * k + t], cf[_W + 2 * k + t]
-        va += w * b[r, cl]
-        vb += w * c[r, cl]
-        vc += w * a[r, cl]
-    out_a[k] = va
-    out_b[k] = vb
-    out_c[k] = vc + cf[_W + 2 * e + k]
+    for k in range(k0, k1):
+        i0, i1 = ci[3 + 2 * k], ci[4 + 2 * k]
+        w0, w1 = cf[_W + 2 * k], cf[_W + 2 * k + 1]
+        fa[k] = w0 * work[o + 9 + i0] + w1 * work[o + 9 + i1]
+        fb[k] = w0 * work[o + 18 + i0] + w1 * work[o + 18 + i1]
+        fc[k] = (w0 * work[o + i0] + w1 * work[o + i1]) + cf[_W + 2 * e + k]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -126,6 +122,7 @@ def _solve(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, lim
     fb = work[5 * ea:6 * ea]
     fc = work[6 * ea:7 * ea]
     o = 7 * ea
+    oa = o                         # A, B, C, EA, EB, EC follow each other here (the coefficients read them flat)
     A = work[o:o + 9].reshape((3, 3))
     B = work[o + 9:o + 18].reshape((3, 3))
     C = work[o + 18:o + 27].reshape((3, 3))
@@ -228,8 +225,7 @@ def _solve(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, lim
                 A[i, jj] = nd[i] * a0[jj]
                 B[i, jj] = u[i] * b0[jj] + w[i] * c0[jj]
                 C[i, jj] = side * (w[i] * b0[jj] - u[i] * c0[jj])
-        for k in range(e1):
-            _coeffs(k, ci, cf, A, B, C, fa, fb, fc)
+        _coeffs(0, e1, ci, cf, work, oa, fa, fb, fc)
         if has_goal:
             for x, out in ((a0, ra), (b0, rb), (c0, rc)):
                 out[0] = x[0]
@@ -243,8 +239,7 @@ def _solve(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, lim
                     EA[i, jj] = ra[i] * gn[jj]
                     EB[i, jj] = rb[i] * gu[jj] + rc[i] * gw[jj]
                     EC[i, jj] = side * (rb[i] * gw[jj] - rc[i] * gu[jj])
-            for k in range(e1, e_all):
-                _coeffs(k, ci, cf, EA, EB, EC, fa, fb, fc)
+            _coeffs(e1, e_all, ci, cf, work, oa + 27, fa, fb, fc)
         has_pref = mode != 0
         pr = 0.0
         if mode == 1:

@@ -37,17 +37,20 @@ def wrap(x):
 
 
 @jit_inline
+def _rel(x, p, lim, o):
+    """(x - lower) mod 2pi of angle p: where x sits in its range (span lim[o + 7 + p])."""
+    rel = x - lim[o + 4 + p]
+    if lim[o + 13] != 0.0:      # lower limits in [-pi, pi) and x in [-pi, pi]: one turn at most
+        return rel + TWO_PI if rel < 0 else rel + 0.0
+    return mod2pi(rel)
+
+
+@jit_inline
 def _viol(x, p, lim, o):
     if lim[o + 10 + p] != 0.0:
         return 0.0
-    lo, span = lim[o + 4 + p], lim[o + 7 + p]
-    rel = x - lo
-    if lim[o + 13] != 0.0:
-        if rel < 0:
-            rel += TWO_PI
-    else:
-        rel = mod2pi(rel)
-    over = rel - span
+    span = lim[o + 7 + p]
+    over = _rel(x, p, lim, o) - span
     return min(over, TWO_PI - span - over) if over > 0 else 0.0
 
 
@@ -63,6 +66,14 @@ def _clip(x, p, lim, o):
     return lo + rel
 
 
+@jit_inline
+def _inside(x, p, lim, o):
+    """The angle as _clip gives it, for one known to be inside its range (or free): lower + rel."""
+    if lim[o + 10 + p] != 0.0:
+        return x
+    return lim[o + 4 + p] + _rel(x, p, lim, o)
+
+
 @jit
 def euler_angles(m, lim, o, out):
     """Limits.best_angles of one matrix m (3, 3): angles into out (3,), returns the violation (0 inside).
@@ -73,18 +84,20 @@ def euler_angles(m, lim, o, out):
     b = math.asin(min(max(s * m[i, k], -1.0), 1.0))
     c = math.atan2(-s * m[i, j], m[i, i])
     v1 = _viol(a, 0, lim, o) + _viol(b, 1, lim, o) + _viol(c, 2, lim, o)
-    if v1 > 0.0:
-        # the twin triple, only where the principal one is outside (inside, the twin cannot do better)
-        two0, two1, two2 = a + math.pi, math.pi - b, c + math.pi
-        if two0 >= math.pi:
-            two0 -= TWO_PI
-        if two1 >= math.pi:
-            two1 -= TWO_PI
-        if two2 >= math.pi:
-            two2 -= TWO_PI
-        v2 = _viol(two0, 0, lim, o) + _viol(two1, 1, lim, o) + _viol(two2, 2, lim, o)
-        if v2 < v1:
-            a, b, c, v1 = two0, two1, two2, v2
+    if v1 == 0.0:
+        out[0], out[1], out[2] = _inside(a, 0, lim, o), _inside(b, 1, lim, o), _inside(c, 2, lim, o)
+        return 0.0
+    # the twin triple, only where the principal one is outside (inside, the twin cannot do better)
+    two0, two1, two2 = a + math.pi, math.pi - b, c + math.pi
+    if two0 >= math.pi:
+        two0 -= TWO_PI
+    if two1 >= math.pi:
+        two1 -= TWO_PI
+    if two2 >= math.pi:
+        two2 -= TWO_PI
+    v2 = _viol(two0, 0, lim, o) + _viol(two1, 1, lim, o) + _viol(two2, 2, lim, o)
+    if v2 < v1:
+        a, b, c, v1 = two0, two1, two2, v2
     out[0] = _clip(a, 0, lim, o)
     out[1] = _clip(b, 1, lim, o)
     out[2] = _clip(c, 2, lim, o)

@@ -78,9 +78,10 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
     # the signs on the arc before the first root (each function as the later of its roots left it: set where its
     # d - w comes after its d + w), and all round for a function without two distinct roots: the sign of c
     state = 0
-    m = 0
+    o = 2 * e
     for i in range(e):
-        # branch-free: every function's roots are computed and written, and kept (m advanced) only where real
+        # every function's roots are computed and written at fixed places (their keys in the upper half for now,
+        # -1 where missing): nothing here waits on an earlier function's square roots
         a, b, c = fa[i], fb[i], fc[i]
         r = math.sqrt(a * a + b * b)
         rr = max(r, _REPS)
@@ -92,14 +93,17 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
         x0, y0 = dx * cw - dy * sw, dy * cw + dx * sw     # d + w: f turns negative
         x1, y1 = dx * cw + dy * sw, dy * cw - dx * sw     # d - w: f turns positive
         rx[2 * i], ry[2 * i], rx[2 * i + 1], ry[2 * i + 1] = x0, y0, x1, y1
-        # keys carry their slot in the lowest 6 bits (non-negative floats order as their bit patterns, and no
-        # two are then equal); the tag moves a key by < 64 ulps of 8: ~6e-14
         k0, k1 = octant_key(x0, y0), octant_key(x1, y1)
-        keyf[m], keyf[m + 1] = k0, k1
-        bits[m] = (bits[m] & ~_TAG) | (2 * i)
-        bits[m + 1] = (bits[m + 1] & ~_TAG) | (2 * i + 1)
-        m += 2 * ok
+        keyf[o + 2 * i] = k0 if ok else -1.0
+        keyf[o + 2 * i + 1] = k1 if ok else -1.0
         state |= ((ok & (k1 > k0)) | ((not ok) & (c > 0.0))) << i
+    # the m real ones, packed to the front; keys carry their slot in the lowest 6 bits (non-negative floats order
+    # as their bit patterns, and no two are then equal); the tag moves a key by < 64 ulps of 8: ~6e-14
+    m = 0
+    for sl in range(o):
+        keyf[m] = keyf[o + sl]
+        bits[m] = (bits[m] & ~_TAG) | sl
+        m += keyf[o + sl] >= 0.0
     if m == 0:
         # one arc, the whole turn
         return table[toff + state]
@@ -110,8 +114,7 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
         rank = 0
         for j in range(m):
             rank += bits[j] < bi
-        bits[e * 2 + rank] = bi
-    o = 2 * e
+        bits[o + rank] = bi
     for k in range(m):
         b = bits[o + k]
         bits[k] = b & _TAG
