@@ -151,6 +151,10 @@ class SimBus:
         idx = self._index if self._index is not None else self._build_index()
         return idx.get(servo_id, [])
 
+    def index(self) -> dict[int, list[SimServo]]:
+        """ID -> the servos that hear packets to it (plugged in, at the host's baud); rebuilt after changes."""
+        return self._index if self._index is not None else self._build_index()
+
     def listening(self) -> list[SimServo]:
         idx = self._index if self._index is not None else self._build_index()
         return [s for group in idx.values() for s in group]

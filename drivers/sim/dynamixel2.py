@@ -132,8 +132,9 @@ class Dynamixel2Engine:
             body = p[4:]
             if n == 0 or len(body) % (n + 1):
                 return []
+            idx, none = bus.index(), ()
             for k in range(0, len(body), n + 1):
-                for s in bus.listeners(body[k]):
+                for s in idx.get(body[k], none):
                     s.write(addr, body[k + 1:k + 1 + n])
             return []
         else:  # BULK_WRITE: id, addr, len, data ...
@@ -161,13 +162,13 @@ class Dynamixel2Engine:
                 return []
             return [[(talkers[0], dx.encode_fast_status(items))]]
         slots = []
+        idx, none, status = bus.index(), (), self.status
         for i, addr, n in asks:
             slot = []
-            for s in bus.listeners(i):
+            for s in idx.get(i, none):
                 if s.status_level >= 1:
                     data = s.read(addr, n)
-                    slot.append((s, self.status(s, 0, data) if data is not None
-                                 else self.status(s, dx.ERR_DATA_LENGTH)))
+                    slot.append((s, status(s, 0, data) if data is not None else status(s, dx.ERR_DATA_LENGTH)))
             if slot:
                 slots.append(slot)
         return slots

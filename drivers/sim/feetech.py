@@ -113,12 +113,13 @@ class FeetechEngine:
             return []
         addr, n = p[0], p[1]
         slots = []
+        idx, none, status = self.bus.index(), (), self.status
         for i in p[2:]:
             slot = []
-            for s in self.bus.listeners(i):
+            for s in idx.get(i, none):
                 data = s.read(addr, n)
                 if data is not None:
-                    slot.append((s, self.status(s, 0, data)))
+                    slot.append((s, status(s, 0, data)))
             if slot:
                 slots.append(slot)
         return slots
@@ -130,8 +131,9 @@ class FeetechEngine:
         body = p[2:]
         if n == 0 or len(body) % (n + 1):
             return
+        idx, none = self.bus.index(), ()
         for k in range(0, len(body), n + 1):
-            for s in self.bus.listeners(body[k]):
+            for s in idx.get(body[k], none):
                 s.write(addr, body[k + 1:k + 1 + n])
 
     def _bulk_read(self, p: bytes):

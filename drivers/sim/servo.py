@@ -191,9 +191,14 @@ class SimServo(ServoPhysics):
 
     def _write_goal(self, data: bytes) -> str | None:
         """A whole Goal Position, which every sync write of a control loop sends: checked and applied, nothing else."""
-        verdict = self._check_goal(self._goal_addr, data)
-        if verdict:
-            return verdict
+        fam = self.family
+        if fam == "x" or fam == "ax":   # what _check_goal does, for this one case without building a probe
+            _, _, lo, hi, mode = self._geo or self._geometry()
+            if fam == "x":
+                if mode == 3 and not lo <= int.from_bytes(data, "little", signed=True) <= hi:
+                    return LIMIT
+            elif (lo or hi) and not lo <= int.from_bytes(data, "little") <= hi:
+                return LIMIT
         ga = self._goal_addr
         self.mem[ga:ga + self._goal_size] = data
         if self.mem[self._torque_addr]:
