@@ -6,6 +6,8 @@ Beside each: the wire limit from the packet sizes (10 bits a byte) and, as the b
 the vendor SDK's own GroupSyncRead/GroupSyncWrite on the same endpoint.
 
 Goals: with wire timing, >= 90 % of the wire-limited rate; without it, <= 0.3 ms of software per cycle at 20 servos.
+Before each protocol's pty rows, a bare pty echo between two processes is timed too (``pty_round_trip``): every pty
+cycle pays for two such hops, which on a VM depend on whether its vCPUs are idle.
 Without wire timing a cycle is all software; in-process, the simulator's share is timed separately so the driver's
 own overhead can be read off.
 Run: .venv/bin/python benchmarks/bus.py [--quick]
@@ -14,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import select
 import subprocess
 import sys
 import time
@@ -61,6 +64,45 @@ print(ep.path, flush=True)
 sys.stdin.read()
 ep.stop()
 """
+
+
+ECHO = r"""
+import os, select, sys, tty
+m, s = os.openpty()
+tty.setraw(m); tty.setraw(s)
+print(os.ttyname(s), flush=True)
+while True:
+    select.select([m], [], [])
+    d = os.read(m, 64)
+    if d == b"q":
+        break
+    os.write(m, d)
+"""
+
+
+def pty_round_trip(n: int = 400) -> dict:
+    """What a pseudo-terminal costs here by itself: a bare echo in another process (select, read, write; no
+    simulator, no driver), 10 bytes there and back. Every pty cycle pays for two such hops (the reply to the host,
+    then its next request to the simulator), so this is the part of the budget no Python code can win back."""
+    p = subprocess.Popen([sys.executable, "-c", ECHO], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, text=True)
+    try:
+        fd = os.open(p.stdout.readline().strip(), os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+        import tty
+        tty.setraw(fd)
+        times = []
+        for _ in range(n):
+            t = time.perf_counter()
+            os.write(fd, b"0123456789")
+            got = b""
+            while len(got) < 10 and select.select([fd], [], [], 1.0)[0]:
+                got += os.read(fd, 64)
+            times.append(time.perf_counter() - t)
+        os.write(fd, b"q")
+        os.close(fd)
+    finally:
+        p.wait(timeout=10)
+    a = np.array(times) * 1e6
+    return {"p50_us": round(float(np.median(a)), 1), "p90_us": round(float(np.percentile(a, 90)), 1)}
 
 
 class PtyServer:
@@ -265,9 +307,11 @@ def main():
     quick = "--quick" in sys.argv
     seconds = 0.4 if quick else 1.5
     load_start = os.getloadavg()
-    rows = []
+    rows, echo = [], []
     for protocol in SETUPS:
         for transport in ("in-process", "pty"):
+            if transport == "pty":
+                echo.append(pty_round_trip())
             for timing in (False, True):
                 for n in (6, 12, 20):
                     rows.append(run_one(protocol, transport, n, timing, seconds))
@@ -282,6 +326,7 @@ def main():
                 goals.setdefault("no_wire_timing_<=0.3ms_driver_at_20", {})[key] = r["driver_ms_per_cycle"] <= 0.3
     print(json.dumps({"benchmark": "bus", "baud": BAUD, "return_delay_s": 0.0, "cycle": "sync read Present_Position "
                       "+ sync write Goal_Position", "results": rows, "goals_met": goals,
+                      "bare_pty_round_trip_before_each_protocols_pty_rows": echo,
                       "machine": {**machine(), "load_average_start": [round(x, 2) for x in load_start],
                                   "load_average_end": [round(x, 2) for x in os.getloadavg()]}}, indent=1))
 
