@@ -93,10 +93,14 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
         x0, y0 = dx * cw - dy * sw, dy * cw + dx * sw     # d + w: f turns negative
         x1, y1 = dx * cw + dy * sw, dy * cw - dx * sw     # d - w: f turns positive
         rx[2 * i], ry[2 * i], rx[2 * i + 1], ry[2 * i + 1] = x0, y0, x1, y1
-        k0, k1 = octant_key(x0, y0), octant_key(x1, y1)
-        keyf[o + 2 * i] = k0 if ok else -1.0
-        keyf[o + 2 * i + 1] = k1 if ok else -1.0
-        state |= ((ok & (k1 > k0)) | ((not ok) & (c > 0.0))) << i
+        keyf[o + 2 * i] = 1.0 if ok else -1.0
+        state |= ((not ok) & (c > 0.0)) << i
+    # the keys, in a loop of their own over the slots (straight-line selects the compiler vectorises); slot 2i + 1
+    # reads its function's flag from slot 2i, by then a key (>= 0) or still -1
+    for sl in range(o):
+        keyf[o + sl] = octant_key(rx[sl], ry[sl]) if keyf[o + (sl & ~1)] >= 0.0 else -1.0
+    for i in range(e):
+        state |= ((keyf[o + 2 * i] >= 0.0) & (keyf[o + 2 * i + 1] > keyf[o + 2 * i])) << i
     # the m real ones, packed to the front; keys carry their slot in the lowest 6 bits (non-negative floats order
     # as their bit patterns, and no two are then equal); the tag moves a key by < 64 ulps of 8: ~6e-14
     m = 0
