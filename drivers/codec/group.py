@@ -15,10 +15,17 @@ reply that would need it is refused here (``None``) and the caller takes the pac
 from __future__ import annotations
 
 import struct
+from functools import reduce
+from operator import xor
 
 import numpy as np
 
 from . import dynamixel2 as dx
+
+#: groups up to this many servos are checked and unpacked in Python rather than numpy (see SyncRead.__init__):
+#: measured here, with a sleep through the wire time before each check as on a timed bus, Python won up to ~8
+#: Dynamixel replies (a CRC is 7 table lookups a reply) and ~12 Feetech ones (a checksum is one sum())
+SMALL_GROUP = {"dynamixel2": 8, "feetech": 12}
 
 _CRC_RESIDUE: dict[int, np.ndarray] = {}
 
@@ -75,6 +82,8 @@ class SyncRead:
             self._fixed = fixed.tobytes()
             self._vary = t[8:].reshape(-1).copy()
             self._offsets = (np.arange(row - 8) * 256).astype(np.intp)
+            self._fixed_rows = list(zip(range(8, n * row, row), fixed.tolist()))
+            self._vary_lists = [t[j].tolist() for j in range(8, row)]
         else:                                            # FF FF ID LEN ERR DATA CHK
             body = [0xFE, n + 4, 0x82, addr, size, *self.ids]
             # LEN is one byte: a longer group cannot be asked for in one packet
@@ -84,9 +93,17 @@ class SyncRead:
             self.err_at, self.data_at = 4, 5
             # ~(ID + LEN + ERR + DATA) is the checksum, so with FF FF a whole row sums to 0xFD modulo 256
             self._sums = b"\xfd" * n
-            self._starts = range(0, n * row, row) if n <= 8 else None
+            self._starts = range(0, n * row, row)
         self.heads = heads
         self.n = n
+        # A few rows are cheaper to check and unpack in Python than through numpy's per-call cost (which, on a VM
+        # thread just woken from a sleep through the wire time, is several microseconds a call: 7-12 us against
+        # 12-16 us for 6 replies in an interleaved test here).
+        self._small = n <= SMALL_GROUP.get(protocol, 0)
+        code = {"u1": "B", "i1": "b", "u2": "H", "i2": "h", "u4": "I", "i4": "i"}.get((dtype or "")[-2:])
+        self._unpack = (struct.Struct((dtype[0] if dtype[0] in "<>" else "<")
+                                      + (f"{self.data_at}x{code}{row - self.data_at - size}x") * n).unpack_from
+                        if self._small and code else None)
         self.reply_len = n * row
         self.no_errors = bytes(n)
 
@@ -99,12 +116,17 @@ class SyncRead:
         for k, want in self.heads:
             if buf[k::row] != want:
                 return None
-        if self.protocol == "dynamixel2":
+        if self.protocol == "dynamixel2" and self._small:
+            vary = self._vary_lists
+            for k, fixed in self._fixed_rows:
+                if reduce(xor, map(list.__getitem__, vary, buf[k:k + row - 8])) != fixed:
+                    return None
+        elif self.protocol == "dynamixel2":
             a = np.frombuffer(buf, np.uint8).reshape(self.n, row)
             res = np.bitwise_xor.reduce(self._vary[a[:, 8:] + self._offsets], axis=1)
             if res.tobytes() != self._fixed:
                 return None
-        elif self._starts is not None:
+        elif self._small:
             for k in self._starts:   # a few rows: cheaper in Python than numpy's per-call cost
                 if sum(buf[k:k + row]) & 0xFF != 0xFD:
                     return None
@@ -112,6 +134,8 @@ class SyncRead:
             return None
         if self.dtype is None:
             return np.frombuffer(buf, np.uint8).reshape(self.n, row)[:, self.data_at:self.data_at + self.size]
+        if self._unpack is not None:
+            return np.array(self._unpack(buf), np.int64)
         return np.ndarray((self.n,), self.dtype, buf, self.data_at, (row,)).astype(np.int64)
 
     def errors(self, buf: bytes) -> bytes:
