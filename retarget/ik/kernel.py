@@ -200,21 +200,20 @@ def _solve(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, lim
         c0[0] = a0[1] * b0[2] - a0[2] * b0[1]
         c0[1] = a0[2] * b0[0] - a0[0] * b0[2]
         c0[2] = a0[0] * b0[1] - a0[1] * b0[0]
-        # swivel basis: u from the projection axis, else from the fallback axis
-        kf = nd[0] * geo[_F] + nd[1] * geo[_F + 1] + nd[2] * geo[_F + 2]
-        x0, x1, x2 = geo[_F] - kf * nd[0], geo[_F + 1] - kf * nd[1], geo[_F + 2] - kf * nd[2]
-        xn = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
-        if xn > _EPS:
-            uf0, uf1, uf2 = x0 / xn, x1 / xn, x2 / xn
-        else:
-            uf0, uf1, uf2 = geo[_F], geo[_F + 1], geo[_F + 2]
+        # swivel basis: u from the projection axis, else (a target along it) from the fallback axis
         kp = nd[0] * geo[_P] + nd[1] * geo[_P + 1] + nd[2] * geo[_P + 2]
         x0, x1, x2 = geo[_P] - kp * nd[0], geo[_P + 1] - kp * nd[1], geo[_P + 2] - kp * nd[2]
         xn = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
         if xn > _EPS:
             u[0], u[1], u[2] = x0 / xn, x1 / xn, x2 / xn
         else:
-            u[0], u[1], u[2] = uf0, uf1, uf2
+            kf = nd[0] * geo[_F] + nd[1] * geo[_F + 1] + nd[2] * geo[_F + 2]
+            x0, x1, x2 = geo[_F] - kf * nd[0], geo[_F + 1] - kf * nd[1], geo[_F + 2] - kf * nd[2]
+            xn = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+            if xn > _EPS:
+                u[0], u[1], u[2] = x0 / xn, x1 / xn, x2 / xn
+            else:
+                u[0], u[1], u[2] = geo[_F], geo[_F + 1], geo[_F + 2]
         # v = side (n x u), w = side v
         v0 = side * (nd[1] * u[2] - nd[2] * u[1])
         v1 = side * (nd[2] * u[0] - nd[0] * u[2])

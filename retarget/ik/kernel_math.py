@@ -6,11 +6,38 @@ which on a ~500 ns solve was a fifth of the time. They allocate nothing, so they
 """
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numba
 
 TWO_PI = 2.0 * math.pi
+_KERNEL_FILES = ("kernel.py", "kernel_math.py", "kernel_swivel.py")
+
+
+def _drop_stale_cache() -> None:
+    """Delete the kernel's on-disk numba cache when any of its three source files changed.
+
+    numba keys a cached function on its own file only: a kernel.py function compiled with kernel_math's helpers
+    inlined would keep running the old helpers after an edit to kernel_math.py alone. A digest of all three files,
+    kept beside the cache, catches that. Read-only installs (nothing to write) are left as they are."""
+    here = Path(__file__).resolve().parent
+    cache = here / "__pycache__"
+    try:
+        digest = hashlib.sha1(b"".join((here / n).read_bytes() for n in _KERNEL_FILES)).hexdigest()
+        stamp = cache / "kernel.sources"
+        if stamp.exists() and stamp.read_text() == digest:
+            return
+        for f in cache.glob("kernel*.nb[ic]"):
+            f.unlink(missing_ok=True)
+        cache.mkdir(exist_ok=True)
+        stamp.write_text(digest)
+    except OSError:
+        pass
+
+
+_drop_stale_cache()
 
 jit = numba.njit(cache=True, nogil=True, _nrt=False)
 jit_inline = numba.njit(cache=True, nogil=True, _nrt=False, inline="always")
@@ -66,14 +93,6 @@ def _clip(x, p, lim, o):
     return lo + rel
 
 
-@jit_inline
-def _inside(x, p, lim, o):
-    """The angle as _clip gives it, for one known to be inside its range (or free): lower + rel."""
-    if lim[o + 10 + p] != 0.0:
-        return x
-    return lim[o + 4 + p] + _rel(x, p, lim, o)
-
-
 @jit
 def euler_angles(m, lim, o, out):
     """Limits.best_angles of one matrix m (3, 3): angles into out (3,), returns the violation (0 inside).
@@ -84,20 +103,20 @@ def euler_angles(m, lim, o, out):
     b = math.asin(min(max(s * m[i, k], -1.0), 1.0))
     c = math.atan2(-s * m[i, j], m[i, i])
     v1 = _viol(a, 0, lim, o) + _viol(b, 1, lim, o) + _viol(c, 2, lim, o)
-    if v1 == 0.0:
-        out[0], out[1], out[2] = _inside(a, 0, lim, o), _inside(b, 1, lim, o), _inside(c, 2, lim, o)
-        return 0.0
-    # the twin triple, only where the principal one is outside (inside, the twin cannot do better)
-    two0, two1, two2 = a + math.pi, math.pi - b, c + math.pi
-    if two0 >= math.pi:
-        two0 -= TWO_PI
-    if two1 >= math.pi:
-        two1 -= TWO_PI
-    if two2 >= math.pi:
-        two2 -= TWO_PI
-    v2 = _viol(two0, 0, lim, o) + _viol(two1, 1, lim, o) + _viol(two2, 2, lim, o)
-    if v2 < v1:
-        a, b, c, v1 = two0, two1, two2, v2
+    if v1 > 0.0:
+        # the twin triple, only where the principal one is outside (inside, the twin cannot do better)
+        two0, two1, two2 = a + math.pi, math.pi - b, c + math.pi
+        if two0 >= math.pi:
+            two0 -= TWO_PI
+        if two1 >= math.pi:
+            two1 -= TWO_PI
+        if two2 >= math.pi:
+            two2 -= TWO_PI
+        v2 = _viol(two0, 0, lim, o) + _viol(two1, 1, lim, o) + _viol(two2, 2, lim, o)
+        if v2 < v1:
+            a, b, c, v1 = two0, two1, two2, v2
+    # clipped even when within (v1 == 0): an angle a rounding below its lower limit reads as inside, and the clip
+    # puts it on the limit instead of a turn away
     out[0] = _clip(a, 0, lim, o)
     out[1] = _clip(b, 1, lim, o)
     out[2] = _clip(c, 2, lim, o)

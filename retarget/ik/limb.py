@@ -489,9 +489,11 @@ class Limb:
         return out[0] if single else out
 
     def forward(self, q, base=None) -> np.ndarray:
-        """Local rotations (N, 3, 4) -> end-joint positions (N, 3), metres, base frame (or world with ``base``)."""
-        return self.forward_transforms(q, base)[..., 2, :3, 3]
+        """Local rotations (N, 3, 4) -> end-joint positions (N, 3), metres, base frame (or world with ``base``).
+
+        A compact array of its own (not a view that keeps the transforms alive)."""
+        return np.ascontiguousarray(self.forward_transforms(q, base)[..., 2, :3, 3])
 
     def middle(self, q, base=None) -> np.ndarray:
-        """Local rotations (N, 3, 4) -> middle-joint (elbow/knee) positions (N, 3)."""
-        return self.forward_transforms(q, base)[..., 1, :3, 3]
+        """Local rotations (N, 3, 4) -> middle-joint (elbow/knee) positions (N, 3), a compact array."""
+        return np.ascontiguousarray(self.forward_transforms(q, base)[..., 1, :3, 3])
