@@ -4,8 +4,8 @@ when the group is first used, so a cycle only fills in values and checks replies
 A control loop sends the same two packets every cycle for one list of IDs and one register each: the Sync Read
 request is the same bytes every time, its replies have one known length and a header that only the data, error
 byte and checksum vary in, and the Sync Write differs only in its values and checksum. :class:`SyncRead` and
-:class:`SyncWrite` hold those parts for Dynamixel 2.0 (CRC-16) and the 1.0-style frame of Feetech STS/SCS and
-Dynamixel 1.0 (one's-complement sum). Byte stuffing (Dynamixel 2.0) is left to the general codec: a request or a
+:class:`SyncWrite` hold those parts for Dynamixel 2.0 (CRC-16) and for the 1.0-style frame of Feetech STS/SCS
+(one's-complement sum; ``protocol="feetech"``). Byte stuffing (Dynamixel 2.0) is left to the general codec: a request or a
 reply that would need it is refused here (``None``) and the caller takes the packet-by-packet path.
 
     rd = SyncRead("dynamixel2", ids, 132, 4, "<i4")    # Present Position of X-series servos
