@@ -82,16 +82,17 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
     for i in range(e):
         # every function's roots are computed and written at fixed places (their keys in the upper half for now,
         # -1 where missing): nothing here waits on an earlier function's square roots
+        # with r^2 = a^2 + b^2 and S = sqrt(r^2 - c^2) = r sin w, the roots are ((-a c -+ b S), (-b c +- a S)) / r^2:
+        # one square root and one division (|c| <= r is the numpy path's |ratio| <= 1)
         a, b, c = fa[i], fb[i], fc[i]
-        r = math.sqrt(a * a + b * b)
-        rr = max(r, _REPS)
-        cw = -c / rr                     # the numpy path's ratio, so both find the same roots
-        sw = math.sqrt(max(1.0 - cw * cw, 0.0))
-        ok = (r > _REPS) & (abs(cw) <= 1.0) & (sw > _TANGENT)
-        inv = 1.0 / rr
-        dx, dy = a * inv, b * inv
-        x0, y0 = dx * cw - dy * sw, dy * cw + dx * sw     # d + w: f turns negative
-        x1, y1 = dx * cw + dy * sw, dy * cw - dx * sw     # d - w: f turns positive
+        r2 = a * a + b * b
+        d2 = r2 - c * c
+        ok = (r2 > _REPS * _REPS) & (d2 > _TANGENT * _TANGENT * r2)
+        sq = math.sqrt(max(d2, 0.0))
+        inv = 1.0 / max(r2, _REPS * _REPS)
+        ac, bc, asq, bsq = a * c, b * c, a * sq, b * sq
+        x0, y0 = (-ac - bsq) * inv, (asq - bc) * inv      # d + w: f turns negative
+        x1, y1 = (bsq - ac) * inv, (-bc - asq) * inv      # d - w: f turns positive
         rx[2 * i], ry[2 * i], rx[2 * i + 1], ry[2 * i + 1] = x0, y0, x1, y1
         keyf[o + 2 * i] = 1.0 if ok else -1.0
         state |= ((not ok) & (c > 0.0)) << i
