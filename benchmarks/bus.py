@@ -10,7 +10,10 @@ Before each protocol's pty rows, a bare pty echo between two processes is timed 
 cycle pays for two such hops, which on a VM depend on whether its vCPUs are idle.
 Without wire timing a cycle is all software; in-process, the simulator's share is timed separately so the driver's
 own overhead can be read off.
-Run: .venv/bin/python benchmarks/bus.py [--quick]
+Where the machine has two cores or more, the simulator's process runs on a core of its own and the driver on
+another (servos are their own hardware: sharing the host's cores, the simulator's wake-ups would be charged to the
+bus); ``--no-pin`` leaves both to the scheduler. The JSON says which (``pinned``).
+Run: .venv/bin/python benchmarks/bus.py [--quick] [--no-pin]
 """
 from __future__ import annotations
 
@@ -85,6 +88,8 @@ def pty_round_trip(n: int = 400) -> dict:
     simulator, no driver), 10 bytes there and back. Every pty cycle pays for two such hops (the reply to the host,
     then its next request to the simulator), so this is the part of the budget no Python code can win back."""
     p = subprocess.Popen([sys.executable, "-c", ECHO], stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, text=True)
+    if PIN is not None:
+        os.sched_setaffinity(p.pid, {PIN[1]})
     try:
         fd = os.open(p.stdout.readline().strip(), os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
         import tty
@@ -105,13 +110,32 @@ def pty_round_trip(n: int = 400) -> dict:
     return {"p50_us": round(float(np.median(a)), 1), "p90_us": round(float(np.percentile(a, 90)), 1)}
 
 
+#: (driver core, simulator core) when pinned, else None (set by main)
+PIN = None
+
+
+def pin_cores() -> tuple[int, int] | None:
+    """Two distinct cores of this process's set, the first one taken for this process; None on one core."""
+    try:
+        cores = sorted(os.sched_getaffinity(0))
+    except AttributeError:      # no sched_setaffinity on this OS
+        return None
+    if len(cores) < 2:
+        return None
+    os.sched_setaffinity(0, {cores[0]})
+    return cores[0], cores[1]
+
+
 class PtyServer:
-    """The simulator in its own process, so its work does not share our interpreter lock."""
+    """The simulator in its own process, so its work does not share our interpreter lock (on a core of its own
+    where :data:`PIN` says)."""
 
     def __init__(self, protocol, model, n, timing):
         self.p = subprocess.Popen([sys.executable, "-c", SERVER, protocol, model, str(n), "1" if timing else "0"],
                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, cwd=ROOT,
                                   env=dict(os.environ, PYTHONPATH=str(ROOT)))
+        if PIN is not None:
+            os.sched_setaffinity(self.p.pid, {PIN[1]})
         self.path = self.p.stdout.readline().strip()
 
     def close(self):
@@ -304,7 +328,9 @@ def run_one(protocol, transport, n, timing, seconds):
 
 
 def main():
+    global PIN
     quick = "--quick" in sys.argv
+    PIN = None if "--no-pin" in sys.argv else pin_cores()
     seconds = 0.4 if quick else 1.5
     load_start = os.getloadavg()
     rows, echo = [], []
@@ -327,6 +353,7 @@ def main():
     print(json.dumps({"benchmark": "bus", "baud": BAUD, "return_delay_s": 0.0, "cycle": "sync read Present_Position "
                       "+ sync write Goal_Position", "results": rows, "goals_met": goals,
                       "bare_pty_round_trip_before_each_protocols_pty_rows": echo,
+                      "pinned": None if PIN is None else {"driver_core": PIN[0], "simulator_core": PIN[1]},
                       "machine": {**machine(), "load_average_start": [round(x, 2) for x in load_start],
                                   "load_average_end": [round(x, 2) for x in os.getloadavg()]}}, indent=1))
 
