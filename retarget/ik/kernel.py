@@ -75,6 +75,15 @@ def pack(limb):
 
 
 @jit_inline
+def _off_axis(ax, ay, az, nx, ny, nz):
+    """The part of (ax, ay, az) normal to the unit (nx, ny, nz), and its length: (x, y, z, length), unnormalised
+    (the caller divides where the length is above _EPS, in the numpy path's order of operations)."""
+    k = nx * ax + ny * ay + nz * az
+    x, y, z = ax - k * nx, ay - k * ny, az - k * nz
+    return x, y, z, math.sqrt(x * x + y * y + z * z)
+
+
+@jit_inline
 def _coeffs(k0, k1, ci, cf, work, o, fa, fb, fc):
     """Limit functions k0..k1 - 1 of M(psi) = a + cos b + sin c, the matrices (3, 3) flat at work[o], [o + 9] and
     [o + 18], into the coefficient arrays: two terms each (a missing one weighs 0), no loop over terms."""
@@ -123,29 +132,9 @@ def _solve(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, lim
     fc = work[6 * ea:7 * ea]
     o = 7 * ea
     oa = o                         # A, B, C, EA, EB, EC follow each other here (the coefficients read them flat)
-    A = work[o:o + 9].reshape((3, 3))
-    B = work[o + 9:o + 18].reshape((3, 3))
-    C = work[o + 18:o + 27].reshape((3, 3))
-    EA = work[o + 27:o + 36].reshape((3, 3))
-    EB = work[o + 36:o + 45].reshape((3, 3))
-    EC = work[o + 45:o + 54].reshape((3, 3))
-    R1 = work[o + 54:o + 63].reshape((3, 3))
-    R2 = work[o + 63:o + 72].reshape((3, 3))
-    P = work[o + 72:o + 81].reshape((3, 3))
+    A, B, C, EA, EB, EC, R1, R2, P = work[o:o + 81].reshape((9, 3, 3))
     o += 81
-    a0 = work[o + 0:o + 3]
-    b0 = work[o + 3:o + 6]
-    c0 = work[o + 6:o + 9]
-    nd = work[o + 9:o + 12]
-    u = work[o + 12:o + 15]
-    w = work[o + 15:o + 18]
-    ra = work[o + 18:o + 21]
-    rb = work[o + 21:o + 24]
-    rc = work[o + 24:o + 27]
-    gn = work[o + 27:o + 30]
-    gu = work[o + 30:o + 33]
-    gw = work[o + 33:o + 36]
-    ang = work[o + 36:o + 39]
+    a0, b0, c0, nd, u, w, ra, rb, rc, gn, gu, gw, ang = work[o:o + 39].reshape((13, 3))
     pc = work[o + 39:o + 42]       # the chosen swivel, its cosine and sine
     side, bend = geo[_SIDE], geo[_BEND]
     rmin, rmax = geo[_RMIN], geo[_RMAX]
@@ -189,9 +178,7 @@ def _solve(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, lim
         p2 = geo[_D1 + 2] + st * geo[_D2 + 1] + ct * geo[_D2 + 2]
         pn = math.sqrt(p0 * p0 + p1 * p1 + p2 * p2)
         a0[0], a0[1], a0[2] = p0 / pn, p1 / pn, p2 / pn
-        kd = a0[0] * geo[_D1] + a0[1] * geo[_D1 + 1] + a0[2] * geo[_D1 + 2]
-        o0, o1_, o2_ = geo[_D1] - kd * a0[0], geo[_D1 + 1] - kd * a0[1], geo[_D1 + 2] - kd * a0[2]
-        on = math.sqrt(o0 * o0 + o1_ * o1_ + o2_ * o2_)
+        o0, o1_, o2_, on = _off_axis(geo[_D1], geo[_D1 + 1], geo[_D1 + 2], a0[0], a0[1], a0[2])
         if on > _EPS:
             b0[0], b0[1], b0[2] = o0 / on, o1_ / on, o2_ / on
         else:
@@ -201,15 +188,11 @@ def _solve(g, goal, oriented, mode, pref, ref, ci, cf, cb, q, reached, miss, lim
         c0[1] = a0[2] * b0[0] - a0[0] * b0[2]
         c0[2] = a0[0] * b0[1] - a0[1] * b0[0]
         # swivel basis: u from the projection axis, else (a target along it) from the fallback axis
-        kp = nd[0] * geo[_P] + nd[1] * geo[_P + 1] + nd[2] * geo[_P + 2]
-        x0, x1, x2 = geo[_P] - kp * nd[0], geo[_P + 1] - kp * nd[1], geo[_P + 2] - kp * nd[2]
-        xn = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+        x0, x1, x2, xn = _off_axis(geo[_P], geo[_P + 1], geo[_P + 2], nd[0], nd[1], nd[2])
         if xn > _EPS:
             u[0], u[1], u[2] = x0 / xn, x1 / xn, x2 / xn
         else:
-            kf = nd[0] * geo[_F] + nd[1] * geo[_F + 1] + nd[2] * geo[_F + 2]
-            x0, x1, x2 = geo[_F] - kf * nd[0], geo[_F + 1] - kf * nd[1], geo[_F + 2] - kf * nd[2]
-            xn = math.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
+            x0, x1, x2, xn = _off_axis(geo[_F], geo[_F + 1], geo[_F + 2], nd[0], nd[1], nd[2])
             if xn > _EPS:
                 u[0], u[1], u[2] = x0 / xn, x1 / xn, x2 / xn
             else:

@@ -67,15 +67,19 @@ def resolvable(fa, fb, fc):
     return gaps.min() > 8 * STEP
 
 
+def gridded_cases(seed, e, count=300):
+    """Random cases the grid can read, with their feasible runs: (fa, fb, fc, table, runs, feasible)."""
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        fa, fb, fc, table = random_case(rng, e)
+        if resolvable(fa, fb, fc):
+            yield (fa, fb, fc, table, *runs(fa, fb, fc, table))
+
+
 @pytest.mark.parametrize("e", [1, 2, 3, 6])
 def test_free_swivel_is_the_middle_of_the_longest_run(e):
-    rng = np.random.default_rng(e)
     checked = 0
-    for _ in range(300):
-        fa, fb, fc, table = random_case(rng, e)
-        if not resolvable(fa, fb, fc):
-            continue
-        rs, feas = runs(fa, fb, fc, table)
+    for fa, fb, fc, table, rs, feas in gridded_cases(e, e):
         ok, (psi, c, s) = kernel(fa, fb, fc, table)
         assert abs(c - math.cos(psi)) < 1e-12 and abs(s - math.sin(psi)) < 1e-12
         if rs is None:
@@ -95,13 +99,9 @@ def test_free_swivel_is_the_middle_of_the_longest_run(e):
 
 @pytest.mark.parametrize("e", [2, 6])
 def test_requested_swivel_is_kept_or_moved_to_the_nearest_feasible_angle(e):
-    rng = np.random.default_rng(10 + e)
+    rng = np.random.default_rng(20 + e)     # the requested angles
     checked = 0
-    for _ in range(300):
-        fa, fb, fc, table = random_case(rng, e)
-        if not resolvable(fa, fb, fc):
-            continue
-        rs, feas = runs(fa, fb, fc, table)
+    for fa, fb, fc, table, rs, feas in gridded_cases(10 + e, e):
         if not feas.any():
             continue
         pref = rng.uniform(-math.pi, math.pi)
