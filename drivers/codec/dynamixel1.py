@@ -5,9 +5,10 @@ instruction goes; its bits are the servo's alarms (:data:`drivers.models.AX_HW_E
 """
 from __future__ import annotations
 
-from typing import Iterable, NamedTuple
+from typing import Iterable
 
 from .errors import ChecksumError, ProtocolError, TruncatedError
+from .packets import Instruction, Status  # noqa: F401  (part of this module's API)
 
 HEADER = b"\xff\xff"
 BROADCAST_ID = 0xFE
@@ -17,18 +18,6 @@ INSTRUCTIONS = (PING, READ, WRITE, REG_WRITE, ACTION, RESET, REBOOT, SYNC_WRITE,
 ERR_VOLTAGE, ERR_ANGLE, ERR_OVERHEAT, ERR_RANGE, ERR_CHECKSUM, ERR_OVERLOAD, ERR_INSTRUCTION = (
     0x01, 0x02, 0x04, 0x08, 0x10, 0x20, 0x40)
 NAME = "Dynamixel 1.0"
-
-
-class Instruction(NamedTuple):
-    id: int
-    instruction: int
-    params: bytes
-
-
-class Status(NamedTuple):
-    id: int
-    error: int
-    params: bytes
 
 
 def checksum(body: bytes) -> int:
@@ -45,8 +34,8 @@ def _frame(dev_id: int, first: int, params: bytes, name: str = NAME) -> bytes:
     return HEADER + body + bytes((checksum(body),))
 
 
-def encode_instruction(dev_id: int, instruction: int, params: bytes = b"") -> bytes:
-    return _frame(dev_id, instruction, bytes(params))
+def encode_instruction(dev_id: int, instruction: int, params: bytes = b"", name: str = NAME) -> bytes:
+    return _frame(dev_id, instruction, bytes(params), name)
 
 
 def encode_status(dev_id: int, error: int = 0, params: bytes = b"") -> bytes:
@@ -120,34 +109,37 @@ def split(buf: bytes, name: str = NAME) -> tuple[list[bytes], int, int]:
         pos = h + n
 
 
-def ping(dev_id: int) -> bytes:
-    return encode_instruction(dev_id, PING)
+# The instruction builders below serve Feetech too (same frame, same codes for these); ``name`` is the protocol
+# its errors name.
+
+def ping(dev_id: int, name: str = NAME) -> bytes:
+    return encode_instruction(dev_id, PING, b"", name)
 
 
-def read(dev_id: int, addr: int, length: int) -> bytes:
-    return encode_instruction(dev_id, READ, bytes((addr, length)))
+def read(dev_id: int, addr: int, length: int, name: str = NAME) -> bytes:
+    return encode_instruction(dev_id, READ, bytes((addr, length)), name)
 
 
-def write(dev_id: int, addr: int, data: bytes) -> bytes:
-    return encode_instruction(dev_id, WRITE, bytes((addr,)) + bytes(data))
+def write(dev_id: int, addr: int, data: bytes, name: str = NAME) -> bytes:
+    return encode_instruction(dev_id, WRITE, bytes((addr,)) + bytes(data), name)
 
 
-def reg_write(dev_id: int, addr: int, data: bytes) -> bytes:
-    return encode_instruction(dev_id, REG_WRITE, bytes((addr,)) + bytes(data))
+def reg_write(dev_id: int, addr: int, data: bytes, name: str = NAME) -> bytes:
+    return encode_instruction(dev_id, REG_WRITE, bytes((addr,)) + bytes(data), name)
 
 
-def action(dev_id: int = BROADCAST_ID) -> bytes:
-    return encode_instruction(dev_id, ACTION)
+def action(dev_id: int = BROADCAST_ID, name: str = NAME) -> bytes:
+    return encode_instruction(dev_id, ACTION, b"", name)
 
 
-def sync_write(addr: int, length: int, data: dict[int, bytes]) -> bytes:
+def sync_write(addr: int, length: int, data: dict[int, bytes], name: str = NAME) -> bytes:
     params = bytearray((addr, length))
     for dev_id, d in data.items():
         if len(d) != length:
             raise ProtocolError(f"sync write to ID {dev_id}: {len(d)} data bytes, the packet says {length}")
         params.append(dev_id)
         params += d
-    return encode_instruction(BROADCAST_ID, SYNC_WRITE, bytes(params))
+    return encode_instruction(BROADCAST_ID, SYNC_WRITE, bytes(params), name)
 
 
 def bulk_read(items: Iterable[tuple[int, int, int]]) -> bytes:

@@ -12,9 +12,10 @@ the ROBOTIS SDK reads them without removing stuffing, so a stuffed one would shi
 from __future__ import annotations
 
 import struct
-from typing import Iterable, NamedTuple
+from typing import Iterable
 
 from .errors import ChecksumError, ProtocolError, TruncatedError
+from .packets import Instruction, Status  # noqa: F401  (part of this module's API)
 
 HEADER = b"\xff\xff\xfd\x00"
 BROADCAST_ID = 0xFE
@@ -87,18 +88,6 @@ def stuff(body: bytes) -> bytes:
 
 def unstuff(body: bytes) -> bytes:
     return body.replace(b"\xff\xff\xfd\xfd", b"\xff\xff\xfd") if b"\xff\xff\xfd" in body else body
-
-
-class Instruction(NamedTuple):
-    id: int
-    instruction: int
-    params: bytes
-
-
-class Status(NamedTuple):
-    id: int
-    error: int
-    params: bytes
 
 
 def _frame(dxl_id: int, first: int, payload: bytes) -> bytes:

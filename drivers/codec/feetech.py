@@ -5,6 +5,7 @@ Sync Read (0x82) is answered by one ordinary status packet per listed servo, in 
 """
 from __future__ import annotations
 
+from functools import partial
 from typing import Iterable
 
 from . import dynamixel1 as _frame
@@ -19,7 +20,7 @@ BYTEORDER = {"feetech-sts": "little", "feetech-scs": "big"}
 
 
 def encode_instruction(dev_id: int, instruction: int, params: bytes = b"") -> bytes:
-    return _frame._frame(dev_id, instruction, bytes(params), NAME)
+    return _frame.encode_instruction(dev_id, instruction, params, NAME)
 
 
 def encode_status(dev_id: int, error: int = 0, params: bytes = b"") -> bytes:
@@ -50,35 +51,11 @@ def word(value: int, byteorder: str = "little") -> bytes:
     return (value & 0xFFFF).to_bytes(2, byteorder)
 
 
-def ping(dev_id: int) -> bytes:
-    return encode_instruction(dev_id, PING)
-
-
-def read(dev_id: int, addr: int, length: int) -> bytes:
-    return encode_instruction(dev_id, READ, bytes((addr, length)))
-
-
-def write(dev_id: int, addr: int, data: bytes) -> bytes:
-    return encode_instruction(dev_id, WRITE, bytes((addr,)) + bytes(data))
-
-
-def reg_write(dev_id: int, addr: int, data: bytes) -> bytes:
-    return encode_instruction(dev_id, REG_WRITE, bytes((addr,)) + bytes(data))
-
-
-def action(dev_id: int = BROADCAST_ID) -> bytes:
-    return encode_instruction(dev_id, ACTION)
+# the Dynamixel 1.0 builders, with Feetech named in their errors (PING..ACTION and SYNC_WRITE share their codes)
+ping, read, write, reg_write, action, sync_write = (
+    partial(f, name=NAME) for f in (_frame.ping, _frame.read, _frame.write, _frame.reg_write, _frame.action,
+                                     _frame.sync_write))
 
 
 def sync_read(addr: int, length: int, ids: Iterable[int]) -> bytes:
     return encode_instruction(BROADCAST_ID, SYNC_READ, bytes((addr, length)) + bytes(ids))
-
-
-def sync_write(addr: int, length: int, data: dict[int, bytes]) -> bytes:
-    params = bytearray((addr, length))
-    for dev_id, d in data.items():
-        if len(d) != length:
-            raise ProtocolError(f"sync write to ID {dev_id}: {len(d)} data bytes, the packet says {length}")
-        params.append(dev_id)
-        params += d
-    return encode_instruction(BROADCAST_ID, SYNC_WRITE, bytes(params))

@@ -29,6 +29,17 @@ def test_feetech_ping_checksum():
     assert ft.ping(1) == bytes.fromhex("FF FF 01 02 01 FB")
 
 
+def test_feetech_builders_carry_feetech_codes_and_name_feetech_in_errors():
+    # the builders are Dynamixel 1.0's: the bytes and codes here are the Feetech manual's
+    assert ft.read(3, 56, 2) == bytes.fromhex("FF FF 03 04 02 38 02 BC")
+    assert ft.write(3, 42, b"\x00\x08") == bytes.fromhex("FF FF 03 05 03 2A 00 08 C2")
+    for pkt, code in ((ft.ping(1), 0x01), (ft.reg_write(1, 42, b"\x01"), 0x04), (ft.action(), 0x05),
+                      (ft.sync_write(42, 2, {1: b"\x00\x08", 2: b"\x00\x04"}), 0x83)):
+        assert ft.decode_instruction(pkt).instruction == code
+    with pytest.raises(ProtocolError, match="Feetech ID"):
+        ft.write(300, 42, b"\x00")
+
+
 @given(st.binary(max_size=600), st.integers(0, 600))
 def test_crc16_matches_the_robotis_sdk_and_can_be_continued(data, cut):
     from dynamixel_sdk import PacketHandler
