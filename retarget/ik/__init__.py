@@ -7,7 +7,8 @@
 Two backends give the same answers (to ~1e-14, flags identical): the compiled numba kernel (:mod:`.kernel`, the
 default where numba is installed) and the numpy reference path (``Limb(..., backend="numpy")``).
 """
-from .limb import Limb, SolveInfo
+from .limb import Limb
+from .solveinfo import SolveInfo
 from .servo_limb import ServoLimb
 from .spherical import SphericalLimits
 

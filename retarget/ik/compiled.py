@@ -5,11 +5,14 @@ two-axis (pinned) joints stay on the numpy path entirely (see :class:`~.limb.Lim
 """
 from __future__ import annotations
 
+import math
 import threading
 
 import numpy as np
 
-from .inputs import points, rotations
+from .inputs import first_non_rotation, not_rotation, one_orientation, points, rotations
+from .inputs import targets as targets_of
+from .solveinfo import SolveInfo
 
 try:  # numba is optional: without it every limb uses the numpy path
     from . import kernel as _kernel
@@ -104,3 +107,60 @@ def prepare(limb, g, orientations, swivel, reference, base):
     elif swivel is not None:
         swivel = _c(np.broadcast_to(np.asarray(swivel, float), (n,)))
     return _c(g), goal, orientations is not None, swivel, ref
+
+
+def solve_one(limb, targets, orientations, swivel):
+    """Limb.solve of one target on the kernel with as little Python around it as the checks allow; None: take the
+    general path (it also explains bad input)."""
+    t = targets.tolist() if isinstance(targets, np.ndarray) and targets.dtype == float else \
+        [float(x) for x in targets]
+    if not all(map(math.isfinite, t)):
+        return None
+    goal = None
+    if orientations is not None:
+        goal = one_orientation(orientations)  # the kernel checks it is a rotation (else the general path explains)
+        if goal is None:
+            return None
+    if swivel is not None:
+        if np.ndim(swivel) != 0:
+            return None
+        swivel = float(swivel)
+    out = limb._compiled.one(t, goal, swivel)
+    return None if out is None else (out[0], SolveInfo(*out[1:]))
+
+
+def solve_batch(limb, targets, orientations, swivel, reference, base, threaded_from):
+    """Limb.solve of a batch on the kernel, split over ``limb.workers`` threads from ``threaded_from`` targets; the
+    rows it leaves (see :func:`~.kernel.solve_rows`) solved by the limb's numpy path."""
+    t = targets_of(targets)
+    single = t.ndim == 1
+    g, goal, oriented, sw, ref = prepare(limb, t.reshape(-1, 3), orientations, swivel, reference, base)
+    n = g.shape[0]
+    cl = limb._compiled
+    if limb.workers > 1 and n >= threaded_from:
+        from concurrent.futures import ThreadPoolExecutor
+        step = -(-n // limb.workers)
+
+        def part(lo):
+            sl = slice(lo, lo + step)
+            return cl.run(g[sl], None if goal is None else goal[sl], oriented, None if sw is None else sw[sl],
+                          None if ref is None else ref[sl])
+        with ThreadPoolExecutor(limb.workers) as ex:
+            parts = list(ex.map(part, range(0, n, step)))
+        out = [np.concatenate(x) for x in zip(*parts)]
+    else:
+        out = cl.run(g, goal, oriented, sw, ref)
+    q, reached, miss, ok, psi, angles, err, ori, redo = out
+    if redo.any():
+        # no feasible swivel on the first hinge angle, an angle to clip onto a limit, or an orientation that
+        # is not a rotation (named here by its row in the whole batch): the numpy path's second-hinge and
+        # least-violation machinery, on those rows only
+        idx = np.flatnonzero(redo)
+        if goal is not None and (bad := first_non_rotation(goal[idx])) >= 0:
+            raise not_rotation("orientations", int(idx[bad]))
+        qr, ir = limb._solve_numpy(g[idx], None if goal is None else goal[idx], None, None,
+                                   None if sw is None else sw[idx], None if ref is None else ref[idx], None)
+        q[idx], reached[idx], miss[idx], ok[idx] = qr, ir.reached, ir.miss, ir.limits_ok
+        psi[idx], angles[idx], err[idx], ori[idx] = ir.swivel, ir.angles, ir.error, ir.orientation_error
+    info = SolveInfo(reached, miss, ok, psi, angles, err, ori)
+    return (q[0], info.squeeze()) if single else (q, info)

@@ -82,6 +82,16 @@ def rotations(o, n: int, what: str = "orientations", check: bool = True) -> np.n
     return o
 
 
+def one_orientation(orientations):
+    """The (3, 3) goal of a single-target fast path (from a (3, 3) matrix or a quaternion), or None when the general path must take (and explain) it."""
+    o = np.asarray(orientations, float)
+    if o.shape == (4,):
+        if not (np.isfinite(o).all() and o @ o > 1e-24):
+            return None
+        o = quat_to_matrix(o)
+    return o if o.shape == (3, 3) else None
+
+
 def rotation_between(a, b) -> np.ndarray:
     """Smallest rotations (N, 3, 3) taking unit a (3,) onto unit b (N, 3)."""
     a = np.broadcast_to(a, b.shape)

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -25,9 +24,10 @@ from rig.skeleton import Skeleton
 from ..errors import RetargetError
 from . import compiled
 from .fast import ScalarLimb, is_rotation, solve_one
-from .inputs import first_non_rotation, not_rotation, points, rotation_between, rotations
+from .inputs import one_orientation, points, rotation_between, rotations
 from .inputs import targets as targets_of
 from .quat import to_quat
+from .solveinfo import SolveInfo
 from .spherical import SphericalLimits
 from .srs import SRSChain, at, hinge_matrix
 from .swivel import choose_swivel, pinned_swivel
@@ -37,43 +37,6 @@ _FREE = (np.full(3, -np.pi), np.full(3, np.pi))
 CHUNK = 8192
 #: the backend a Limb gets when none is named: the compiled kernel where numba is installed
 DEFAULT_BACKEND = "numba" if compiled.AVAILABLE else "numpy"
-
-
-@dataclass
-class SolveInfo:
-    """Per-target results of :meth:`Limb.solve`; every array has the batch shape (N,) (or none for one target).
-
-    reached      target within the limb's reach (else it was clamped onto the reach)
-    miss         distance (m) between the target and the clamped target (0 when reached)
-    limits_ok    some swivel angle satisfies every joint limit (else the closest solution, clipped, is returned)
-    swivel       the swivel angle used, rad (0 = middle joint towards the projection axis)
-    angles       (N, 3, 3) joint angles, rad: root and end in their Euler orders, middle as (hinge, 0, 0)
-    error        distance (m) between the solved end-joint position and the requested target
-    orientation_error  angle (rad) between the solved and the requested end orientation (0 without one)
-    actuators    (N, A) servo angles, rad, in the order of :attr:`ServoLimb.actuator_names` (servo limbs only)
-    """
-
-    reached: np.ndarray
-    miss: np.ndarray
-    limits_ok: np.ndarray
-    swivel: np.ndarray
-    angles: np.ndarray
-    error: np.ndarray
-    orientation_error: np.ndarray
-    actuators: np.ndarray | None = None
-
-    @property
-    def infeasible(self):
-        return ~np.asarray(self.limits_ok)
-
-    @property
-    def ok(self):
-        """Reached and within limits: the solution lands exactly on the request."""
-        return np.asarray(self.reached) & np.asarray(self.limits_ok)
-
-    def squeeze(self) -> "SolveInfo":
-        return SolveInfo(*(None if getattr(self, f) is None else getattr(self, f)[0]
-                           for f in self.__dataclass_fields__))
 
 
 class _Problem:
@@ -96,16 +59,6 @@ def _merge(a: _Problem, b: _Problem, take) -> _Problem:
         else:
             setattr(out, key, pick(x, y))
     return out
-
-
-def _one_orientation(orientations):
-    """The (3, 3) goal of a single-target fast path, or None when the general path must take (and explain) it."""
-    o = np.asarray(orientations, float)
-    if o.shape == (4,):
-        if not (np.isfinite(o).all() and o @ o > 1e-24):
-            return None
-        o = quat_to_matrix(o)
-    return o if o.shape == (3, 3) else None
 
 
 class Limb:
@@ -275,57 +228,10 @@ class Limb:
         return q, SolveInfo(**fields)
 
     def _solve_one_compiled(self, targets, orientations, swivel):
-        """One target on the kernel with as little Python around it as the checks allow; None: take the
-        general path (it also explains bad input)."""
-        t = targets.tolist() if isinstance(targets, np.ndarray) and targets.dtype == float else \
-            [float(x) for x in targets]
-        if not all(map(math.isfinite, t)):
-            return None
-        goal = None
-        if orientations is not None:
-            goal = _one_orientation(orientations)  # the kernel checks it is a rotation (else the general path explains)
-            if goal is None:
-                return None
-        if swivel is not None:
-            if np.ndim(swivel) != 0:
-                return None
-            swivel = float(swivel)
-        out = self._compiled.one(t, goal, swivel)
-        return None if out is None else (out[0], SolveInfo(*out[1:]))
+        return compiled.solve_one(self, targets, orientations, swivel)
 
     def _solve_compiled(self, targets, orientations, swivel, reference, base):
-        t = targets_of(targets)
-        single = t.ndim == 1
-        g, goal, oriented, sw, ref = compiled.prepare(self, t.reshape(-1, 3), orientations, swivel, reference, base)
-        n = g.shape[0]
-        cl = self._compiled
-        if self.workers > 1 and n >= 2 * CHUNK:
-            from concurrent.futures import ThreadPoolExecutor
-            step = -(-n // self.workers)
-
-            def part(lo):
-                sl = slice(lo, lo + step)
-                return cl.run(g[sl], None if goal is None else goal[sl], oriented, None if sw is None else sw[sl],
-                              None if ref is None else ref[sl])
-            with ThreadPoolExecutor(self.workers) as ex:
-                parts = list(ex.map(part, range(0, n, step)))
-            out = [np.concatenate(x) for x in zip(*parts)]
-        else:
-            out = cl.run(g, goal, oriented, sw, ref)
-        q, reached, miss, ok, psi, angles, err, ori, redo = out
-        if redo.any():
-            # no feasible swivel on the first hinge angle, an angle to clip onto a limit, or an orientation that
-            # is not a rotation (named here by its row in the whole batch): the numpy path's second-hinge and
-            # least-violation machinery, on those rows only
-            idx = np.flatnonzero(redo)
-            if goal is not None and (bad := first_non_rotation(goal[idx])) >= 0:
-                raise not_rotation("orientations", int(idx[bad]))
-            qr, ir = self._solve_numpy(g[idx], None if goal is None else goal[idx], None, None,
-                                       None if sw is None else sw[idx], None if ref is None else ref[idx], None)
-            q[idx], reached[idx], miss[idx], ok[idx] = qr, ir.reached, ir.miss, ir.limits_ok
-            psi[idx], angles[idx], err[idx], ori[idx] = ir.swivel, ir.angles, ir.error, ir.orientation_error
-        info = SolveInfo(reached, miss, ok, psi, angles, err, ori)
-        return (q[0], info.squeeze()) if single else (q, info)
+        return compiled.solve_batch(self, targets, orientations, swivel, reference, base, 2 * CHUNK)
 
     def _solve_batch(self, g, orientations, aim, axis, swivel, reference, base):
         pb = self._problem(g, orientations, aim, axis, reference, base)
@@ -347,7 +253,7 @@ class Limb:
             self._scalar = ScalarLimb(self)
         goal = None
         if orientations is not None:
-            o = _one_orientation(orientations)
+            o = one_orientation(orientations)
             if o is None:
                 return None
             goal = o.tolist()

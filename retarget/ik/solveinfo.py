@@ -1,0 +1,43 @@
+"""What a solve reports beside the joint rotations: per-target reach and limit flags, the swivel, the angles."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass
+class SolveInfo:
+    """Per-target results of :meth:`Limb.solve`; every array has the batch shape (N,) (or none for one target).
+
+    reached      target within the limb's reach (else it was clamped onto the reach)
+    miss         distance (m) between the target and the clamped target (0 when reached)
+    limits_ok    some swivel angle satisfies every joint limit (else the closest solution, clipped, is returned)
+    swivel       the swivel angle used, rad (0 = middle joint towards the projection axis)
+    angles       (N, 3, 3) joint angles, rad: root and end in their Euler orders, middle as (hinge, 0, 0)
+    error        distance (m) between the solved end-joint position and the requested target
+    orientation_error  angle (rad) between the solved and the requested end orientation (0 without one)
+    actuators    (N, A) servo angles, rad, in the order of :attr:`ServoLimb.actuator_names` (servo limbs only)
+    """
+
+    reached: np.ndarray
+    miss: np.ndarray
+    limits_ok: np.ndarray
+    swivel: np.ndarray
+    angles: np.ndarray
+    error: np.ndarray
+    orientation_error: np.ndarray
+    actuators: np.ndarray | None = None
+
+    @property
+    def infeasible(self):
+        return ~np.asarray(self.limits_ok)
+
+    @property
+    def ok(self):
+        """Reached and within limits: the solution lands exactly on the request."""
+        return np.asarray(self.reached) & np.asarray(self.limits_ok)
+
+    def squeeze(self) -> "SolveInfo":
+        return SolveInfo(*(None if getattr(self, f) is None else getattr(self, f)[0]
+                           for f in self.__dataclass_fields__))
