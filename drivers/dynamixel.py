@@ -7,6 +7,7 @@ import dynamixel_sdk as dxl
 import numpy as np
 
 from .bus import Reg, ServoError, decode
+from .codec import dynamixel2 as dx2
 from .sdkbus import SdkBus
 
 # Protocol 2.0 status error numbers (low 7 bits of the error byte); bit 7 is the hardware alert.
@@ -30,6 +31,7 @@ class Dynamixel2Bus(SdkBus):
     TX_MAX = 1024   # dynamixel_sdk's Protocol 2.0 TXPACKET_MAX_LEN
 
     def packet_handler(self):
+        dx2.warm()   # the group frames' CRCs: built now, not inside the first reply's deadline
         return dxl.PacketHandler(2.0)
 
     def rx_packet(self, port):

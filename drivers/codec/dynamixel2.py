@@ -60,6 +60,11 @@ def _word_table() -> list[int]:
     return _WORD_TABLE
 
 
+def warm() -> None:
+    """Build the CRC's word table now (~5 ms) rather than inside the first packet's reply deadline."""
+    _word_table()
+
+
 def crc16(data: bytes, crc: int = 0) -> int:
     """The ROBOTIS CRC-16 of ``data`` (continuing from ``crc``).
 

@@ -22,6 +22,7 @@ class Dynamixel2Engine:
     def __init__(self, bus):
         self.bus = bus
         self._status_cache: dict[tuple[int, int, bytes], bytes] = {}
+        dx.warm()   # else the first reply pays for the CRC table: 4-6 ms of an SDK's ~34 ms deadline
 
     def status(self, servo, error: int = 0, params: bytes = b"", sid: int | None = None) -> bytes:
         """A status packet from ``servo``; alert bit set while it has a hardware error. Cached: CRCs cost."""
