@@ -283,9 +283,10 @@ def test_bad_chains_are_refused():
 
 def test_large_batches_in_chunks_and_threads_give_the_same_answer():
     rng = np.random.default_rng(12)
-    limb = limb_of("l_arm")
-    threaded = limb_of("l_arm", workers=2)
-    n = 20000                                   # more than one chunk
+    limb = limb_of("l_arm", workers=1)
+    threaded = limb_of("l_arm")                 # the default: one thread per core (at least 2 here, see below)
+    threaded.workers = max(threaded.workers, 2)
+    n = 20000                                   # more than two chunks: the kernel's threshold for threads
     x = rng.uniform(-0.7, 0.7, (n, 3))
     g = euler_to_matrix(rng.uniform(-1, 1, (n, 3)))
     sw = rng.uniform(-3, 3, n)
