@@ -6,9 +6,10 @@ them, and walks the arcs between them. Here the roots stay points on the unit ci
 cos w = -c / r, that is ((-ac -+ bS), (-bc +- aS)) / r^2 with S = sqrt(r^2 - c^2): one square root and one division.
 Points are ordered by an octant key (a monotone stand-in for the angle, no division), and which limits hold on each
 arc follows from the roots passed on the way round: f turns positive at d - w and negative at d + w, and a function
-with no two distinct roots keeps the sign of c all round. Nothing is evaluated at trial angles. Runs of feasible arcs are compared by the same octant key of the turn from
-their start to their end, and the one answer is the only angle computed (the middle of the longest run, one atan2,
-its cosine and sine handed back so the caller needs no sincos).
+with no two distinct roots keeps the sign of c all round. Nothing is evaluated at trial angles. Runs of feasible
+arcs are compared by the same octant key of the turn from their start to their end, and the one answer is the only
+angle computed (the middle of the longest run, one atan2, its cosine and sine handed back so the caller needs no
+sincos).
 
 The answers are the numpy path's up to rounding (1e-14 rad); ties between runs of equal length to the last few
 bits may go either way.
