@@ -83,7 +83,8 @@ def rotations(o, n: int, what: str = "orientations", check: bool = True) -> np.n
 
 
 def one_orientation(orientations):
-    """The (3, 3) goal of a single-target fast path (from a (3, 3) matrix or a quaternion), or None when the general path must take (and explain) it."""
+    """The (3, 3) goal of a single-target fast path (from a (3, 3) matrix or a quaternion), or None when the
+    general path must take (and explain) it."""
     o = np.asarray(orientations, float)
     if o.shape == (4,):
         if not (np.isfinite(o).all() and o @ o > 1e-24):

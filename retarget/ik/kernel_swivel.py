@@ -125,7 +125,8 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
         b = bits[o + k]
         bits[k] = b & _TAG
         bits[o + k] = b & ~_TAG          # the key, untagged, as keyf[o + k]
-    # arc k runs from root k to root k + 1 (the last one round the turn to root 0). A breaker is an arc of real length outside a limit; runs are walked once round from the first one on.
+    # arc k runs from root k to root k + 1 (the last one round the turn to root 0). A breaker is an arc of real
+    # length outside a limit; runs are walked once round from the first one on.
     first_breaker = -1
     for k in range(m):
         sl = bits[k]
