@@ -171,13 +171,47 @@ def sdk_port_class(base: type) -> type:
     return Port
 
 
-def default_latency_ms(port: str) -> float:
-    """Reply allowance per transaction: simulators and ptys answer in well under a millisecond, USB adapters don't."""
+#: where Linux lists USB serial adapters; FTDI's (and some others') have a ``latency_timer`` file, in ms
+USB_SERIAL_SYSFS = "/sys/bus/usb-serial/devices"
+
+
+def usb_latency_timer_ms(port: str, sysfs: str | None = None) -> int | None:
+    """The latency timer (ms) of the USB serial adapter behind ``port`` (a /dev/serial/by-id link resolves to its
+    ttyUSB), or None where the port has none (not a USB adapter, not Linux, a URL)."""
+    if "://" in port:
+        return None
+    name = os.path.basename(os.path.realpath(port))
+    try:
+        with open(os.path.join(USB_SERIAL_SYSFS if sysfs is None else sysfs, name, "latency_timer")) as f:
+            return int(f.read().strip())
+    except (OSError, ValueError):
+        return None
+
+
+def default_latency_ms(port: str, sysfs: str | None = None) -> float:
+    """Reply allowance per transaction: simulators and ptys answer in well under a millisecond, USB adapters hold
+    replies back for their latency timer (read from sysfs where it is there; FTDI's default is 16 ms)."""
     if "://" in port:
         return 2.0
+    timer = usb_latency_timer_ms(port, sysfs)
+    if timer is not None:
+        return float(max(timer, 1))
     if port.startswith("/dev/pts/"):  # a simulator in another thread or process: allow for it being scheduled late
         return 20.0
     return 16.0
+
+
+def latency_notes(port: str, sysfs: str | None = None) -> list[str]:
+    """What to tell a user about the port's latency timer: a timer above 1 ms holds back every reply that long
+    (LeRobot and ROBOTIS both set it to 1), and the fix."""
+    timer = usb_latency_timer_ms(port, sysfs)
+    if timer is None or timer <= 1:
+        return []
+    name = os.path.basename(os.path.realpath(port))
+    path = os.path.join(USB_SERIAL_SYSFS if sysfs is None else sysfs, name, "latency_timer")
+    return [f"{port}: the USB adapter's latency timer is {timer} ms, so each reply can wait up to {timer} ms and a "
+            f"read + write cycle runs at most ~{1000 // (timer + 1)} Hz; set it to 1 ms: echo 1 | sudo tee {path} "
+            "(or a udev rule: ATTR{latency_timer}=\"1\")"]
 
 
 # ---- values <-> bytes (batch) -------------------------------------------------------------------------------------
@@ -286,6 +320,7 @@ class Bus(ABC):
         self.lock = threading.RLock()
         self.closed = False
         self.scan_problems: list[str] = []
+        self.notes: list[str] = []     # advice about the port (a slow USB latency timer), for the user to see
         self._last_ids: tuple = (None, None)
         self.alarms: dict[int, int] = {}  # id -> alarm bits of its last status packet
 
@@ -439,4 +474,6 @@ def open_bus(port: str, protocol: str, baud: int = 1_000_000, *, latency_ms: flo
     else:
         from .feetech import FeetechBus, ScsBus
         cls = FeetechBus if protocol == "feetech-sts" else ScsBus
-    return cls(port, baud, latency_ms=default_latency_ms(port) if latency_ms is None else latency_ms)
+    bus = cls(port, baud, latency_ms=default_latency_ms(port) if latency_ms is None else latency_ms)
+    bus.notes = latency_notes(port)
+    return bus

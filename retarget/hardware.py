@@ -23,6 +23,7 @@ class Motors:
         cals = read_calibration(profile.path) if (calibrated and profile.path is not None) else {}
         self._stack = ExitStack()
         self.groups: list[tuple[MotorGroup, np.ndarray]] = []
+        self.notes: list[str] = []       # the buses' advice about their ports (a slow USB latency timer)
         names = [a.name for a in profile.actuators]
         try:
             for bname, spec in profile.buses.items():
@@ -30,6 +31,7 @@ class Motors:
                 if not acts:
                     continue
                 bus = open_bus(spec.port, spec.protocol, spec.baud)
+                self.notes += bus.notes
                 joints = [Joint(a.name, a.id, a.lower, a.upper, a.max_velocity, cals.get(a.name), a.model)
                           for a in acts]
                 group = self._stack.enter_context(MotorGroup(bus, joints, profile.safe_state))

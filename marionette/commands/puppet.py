@@ -57,6 +57,8 @@ def puppet(source: Path = typer.Option(PROFILES / "sim_puppet_arm.toml", "--sour
         raise typer.BadParameter(f"{source} is a {src.kind} profile, not a puppet", param_hint="--source")
     hz = rate or dst.rate_hz
     with Motors(src) as puppet_motors, Motors(dst) as robot:
+        for note in puppet_motors.notes + robot.notes:
+            print(f"note: {note}", file=sys.stderr)
         puppet_motors.check()
         robot.check()
         puppet_motors.disable()  # a puppet is moved by hand

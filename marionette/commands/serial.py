@@ -67,8 +67,21 @@ def parse_ids(text: str) -> list[int]:
     return ids
 
 
+_SAID: set[str] = set()
+
+
+def _open(port: str, protocol: str, baud: int) -> Bus:
+    """open_bus, and its advice about the port (a slow USB latency timer) on stderr, once a process."""
+    bus = open_bus(port, protocol, baud)
+    for note in bus.notes:
+        if note not in _SAID:
+            _SAID.add(note)
+            print(f"note: {note}", file=sys.stderr)
+    return bus
+
+
 def _probe(port: str, protocol: str, baud: int, ids, warn: bool = False) -> list[dict]:
-    with open_bus(port, protocol, baud) as bus:
+    with _open(port, protocol, baud) as bus:
         rows = bus.scan(ids)
         if warn:
             for problem in bus.scan_problems:
@@ -128,7 +141,7 @@ def servo_read(port: str = typer.Argument(..., help="Device path, pty path or si
                baud: int = typer.Option(1_000_000, "--baud"),
                as_json: bool = typer.Option(False, "--json")):
     """Print one register of one servo (signed registers come back signed)."""
-    with open_bus(port, _protocol(protocol), baud) as bus:
+    with _open(port, _protocol(protocol), baud) as bus:
         name, _ = bus.reg(register)
         value = bus.read(id, name)
     print(json.dumps({"id": id, "register": name, "value": value}) if as_json else value)
@@ -142,7 +155,7 @@ def servo_write(port: str = typer.Argument(..., help="Device path, pty path or s
                 protocol: str = typer.Option(..., "--protocol", help=PROTOCOL_HELP),
                 baud: int = typer.Option(1_000_000, "--baud")):
     """Write one register of one servo; a goal outside the servo's own position limits is refused before sending."""
-    with open_bus(port, _protocol(protocol), baud) as bus:
+    with _open(port, _protocol(protocol), baud) as bus:
         name, _ = bus.reg(register)
         if name == "Goal_Position":
             t = bus.family.table
@@ -268,7 +281,7 @@ def calibrate(profile_path: Path = typer.Argument(..., metavar="PROFILE", help="
     with ExitStack() as stack:
         groups = []
         for spec, acts in _groups(profile, bus_name):
-            bus = open_bus(spec.port, spec.protocol, spec.baud)
+            bus = _open(spec.port, spec.protocol, spec.baud)
             joints = [Joint(a.name, a.id, a.lower, a.upper, a.max_velocity, None, a.model) for a in acts]
             group = stack.enter_context(MotorGroup(bus, joints, "torque_off"))  # every way out: torque off
             group.check()

@@ -250,3 +250,21 @@ def test_calibrate_the_shipped_puppet_arm_with_a_joint_across_the_encoder_seam(c
 def test_a_misspelt_register_name_gets_a_suggestion(cli):
     r = cli("servo", "read", "sim://dynamixel2?ids=1-3&name=typo", "1", "Goal_Positon", "--protocol", "dynamixel2")
     assert r.code == 2 and "did you mean Goal_Position" in r.err
+
+
+def test_a_slow_usb_latency_timer_is_explained_once_on_stderr(cli, monkeypatch, tmp_path):
+    import os
+
+    import drivers.bus
+    from drivers.sim import PtyEndpoint, SimBus
+    with PtyEndpoint(SimBus("dynamixel2", "xl430-w250", [1, 2])) as ep:
+        # the pty stands in for a ttyUSB: a sysfs entry of its name says its timer is FTDI's default
+        entry = tmp_path / "sysfs" / os.path.basename(ep.path)
+        entry.mkdir(parents=True)
+        (entry / "latency_timer").write_text("16\n")
+        monkeypatch.setattr(drivers.bus, "USB_SERIAL_SYSFS", str(tmp_path / "sysfs"))
+        r = cli("scan", "--port", ep.path, "--protocol", "dynamixel2", "--ids", "1-3", "--json")
+    assert r.code == 0, r.err
+    assert [row["id"] for row in r.json()] == [1, 2]
+    notes = [line for line in r.err.splitlines() if line.startswith("note:")]
+    assert len(notes) == 1 and "latency timer is 16 ms" in notes[0] and "echo 1 | sudo tee" in notes[0]
