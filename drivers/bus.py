@@ -195,7 +195,9 @@ def default_latency_ms(port: str, sysfs: str | None = None) -> float:
         return 2.0
     timer = usb_latency_timer_ms(port, sysfs)
     if timer is not None:
-        return float(max(timer, 1))
+        # never under 4 ms: a host's USB scheduling jitters by a few ms under load, and a reply it was only late
+        # for must not read as a missing servo (the SDK allows twice this plus 2 ms a packet)
+        return float(max(timer, 4))
     if port.startswith("/dev/pts/"):  # a simulator in another thread or process: allow for it being scheduled late
         return 20.0
     return 16.0

@@ -22,7 +22,7 @@ def test_the_ftdi_default_is_read_used_and_explained(tmp_path):
 
 def test_a_tuned_adapter_gets_a_short_allowance_and_no_note(tmp_path):
     sysfs = fake_sysfs(tmp_path, "ttyUSB1", 1)
-    assert default_latency_ms("/dev/ttyUSB1", sysfs) == 1.0
+    assert default_latency_ms("/dev/ttyUSB1", sysfs) == 4.0      # 4 ms at least: USB jitter is not a lost reply
     assert latency_notes("/dev/ttyUSB1", sysfs) == []
 
 
