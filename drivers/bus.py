@@ -175,14 +175,20 @@ def sdk_port_class(base: type) -> type:
 USB_SERIAL_SYSFS = "/sys/bus/usb-serial/devices"
 
 
+def _latency_timer_file(port: str, sysfs: str | None) -> str:
+    """Where sysfs keeps the latency timer of the adapter behind ``port`` (a /dev/serial/by-id link resolves to its
+    ttyUSB)."""
+    return os.path.join(USB_SERIAL_SYSFS if sysfs is None else sysfs, os.path.basename(os.path.realpath(port)),
+                        "latency_timer")
+
+
 def usb_latency_timer_ms(port: str, sysfs: str | None = None) -> int | None:
-    """The latency timer (ms) of the USB serial adapter behind ``port`` (a /dev/serial/by-id link resolves to its
-    ttyUSB), or None where the port has none (not a USB adapter, not Linux, a URL)."""
+    """The latency timer (ms) of the USB serial adapter behind ``port``, or None where the port has none (not a
+    USB adapter, not Linux, a URL)."""
     if "://" in port:
         return None
-    name = os.path.basename(os.path.realpath(port))
     try:
-        with open(os.path.join(USB_SERIAL_SYSFS if sysfs is None else sysfs, name, "latency_timer")) as f:
+        with open(_latency_timer_file(port, sysfs)) as f:
             return int(f.read().strip())
     except (OSError, ValueError):
         return None
@@ -209,10 +215,9 @@ def latency_notes(port: str, sysfs: str | None = None) -> list[str]:
     timer = usb_latency_timer_ms(port, sysfs)
     if timer is None or timer <= 1:
         return []
-    name = os.path.basename(os.path.realpath(port))
-    path = os.path.join(USB_SERIAL_SYSFS if sysfs is None else sysfs, name, "latency_timer")
     return [f"{port}: the USB adapter's latency timer is {timer} ms, so each reply can wait up to {timer} ms and a "
-            f"read + write cycle runs at most ~{1000 // (timer + 1)} Hz; set it to 1 ms: echo 1 | sudo tee {path} "
+            f"read + write cycle runs at most ~{1000 // (timer + 1)} Hz; set it to 1 ms: "
+            f"echo 1 | sudo tee {_latency_timer_file(port, sysfs)} "
             "(or a udev rule: ATTR{latency_timer}=\"1\")"]
 
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 from typing import Iterable
 
 from .errors import ChecksumError, ProtocolError, TruncatedError
-from .packets import Instruction, Status  # noqa: F401  (part of this module's API)
+from .packets import Instruction, Status, split_frames  # noqa: F401  (the tuples are part of this API)
 
 HEADER = b"\xff\xff"
 BROADCAST_ID = 0xFE
@@ -81,32 +81,9 @@ def decode_status(frame: bytes) -> Status:
 
 
 def split(buf: bytes, name: str = NAME) -> tuple[list[bytes], int, int]:
-    """Cut a byte stream into whole packets: ``(frames, consumed, skipped)``, as :func:`dynamixel2.split` does."""
-    frames: list[bytes] = []
-    pos = skipped = 0
-    end = len(buf)
-    while True:
-        h = buf.find(HEADER, pos)
-        if h < 0:
-            keep = max(pos, end - 1)
-            skipped += keep - pos
-            return frames, keep, skipped
-        skipped += h - pos
-        try:
-            n = frame_length(buf, h, name)
-        except ProtocolError:
-            skipped += 1
-            pos = h + 1
-            continue
-        if n is None or h + n > end:
-            return frames, h, skipped
-        frame = bytes(buf[h:h + n])
-        if checksum(frame[2:-1]) != frame[-1]:
-            skipped += 1
-            pos = h + 1
-            continue
-        frames.append(frame)
-        pos = h + n
+    """Cut a byte stream into whole packets: ``(frames, consumed, skipped)`` (see :func:`.packets.split_frames`)."""
+    return split_frames(buf, HEADER, lambda b, start: frame_length(b, start, name),
+                        lambda f: checksum(f[2:-1]) == f[-1])
 
 
 # The instruction builders below serve Feetech too (same frame, same codes for these); ``name`` is the protocol

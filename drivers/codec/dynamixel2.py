@@ -15,7 +15,7 @@ import struct
 from typing import Iterable
 
 from .errors import ChecksumError, ProtocolError, TruncatedError
-from .packets import Instruction, Status  # noqa: F401  (part of this module's API)
+from .packets import Instruction, Status, split_frames  # noqa: F401  (the tuples are part of this API)
 
 HEADER = b"\xff\xff\xfd\x00"
 BROADCAST_ID = 0xFE
@@ -164,37 +164,8 @@ def decode_status(frame: bytes) -> Status:
 
 
 def split(buf: bytes) -> tuple[list[bytes], int, int]:
-    """Cut a byte stream into whole packets: ``(frames, consumed, skipped)``.
-
-    ``consumed`` bytes of ``buf`` are used up (whole packets plus ``skipped`` bytes of noise before headers); the rest
-    is an incomplete packet to keep. A packet with a bad CRC is not returned: its first byte counts as noise and the
-    scan resumes after it, which is how a servo resynchronises after a corrupted byte.
-    """
-    frames: list[bytes] = []
-    pos = skipped = 0
-    end = len(buf)
-    while True:
-        h = buf.find(HEADER, pos)
-        if h < 0:
-            keep = max(pos, end - 3)  # a header may straddle the end of what has arrived
-            skipped += keep - pos
-            return frames, keep, skipped
-        skipped += h - pos
-        try:
-            n = frame_length(buf, h)
-        except ProtocolError:
-            skipped += 1
-            pos = h + 1
-            continue
-        if n is None or h + n > end:
-            return frames, h, skipped
-        frame = bytes(buf[h:h + n])
-        if crc16(frame[:-2]) != (frame[-2] | (frame[-1] << 8)):
-            skipped += 1
-            pos = h + 1
-            continue
-        frames.append(frame)
-        pos = h + n
+    """Cut a byte stream into whole packets: ``(frames, consumed, skipped)`` (see :func:`.packets.split_frames`)."""
+    return split_frames(buf, HEADER, frame_length, lambda f: crc16(f[:-2]) == (f[-2] | (f[-1] << 8)))
 
 
 def decode_fast_status(frame: bytes, lengths: Iterable[int]) -> list[Status]:

@@ -15,6 +15,8 @@ from .inputs import targets as targets_of
 from .solveinfo import SolveInfo
 
 try:  # numba is optional: without it every limb uses the numpy path
+    from .kernel_cache import drop_stale_cache
+    drop_stale_cache()            # before any compiled function is first called (and its cache loaded)
     from . import kernel as _kernel
 except ImportError:  # pragma: no cover - exercised only where numba is not installed
     _kernel = None

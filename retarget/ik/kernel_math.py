@@ -6,38 +6,11 @@ which on a ~500 ns solve was a fifth of the time. They allocate nothing, so they
 """
 from __future__ import annotations
 
-import hashlib
 import math
-from pathlib import Path
 
 import numba
 
 TWO_PI = 2.0 * math.pi
-_KERNEL_FILES = ("kernel.py", "kernel_math.py", "kernel_swivel.py")
-
-
-def _drop_stale_cache() -> None:
-    """Delete the kernel's on-disk numba cache when any of its three source files changed.
-
-    numba keys a cached function on its own file only: a kernel.py function compiled with kernel_math's helpers
-    inlined would keep running the old helpers after an edit to kernel_math.py alone. A digest of all three files,
-    kept beside the cache, catches that. Read-only installs (nothing to write) are left as they are."""
-    here = Path(__file__).resolve().parent
-    cache = here / "__pycache__"
-    try:
-        digest = hashlib.sha1(b"".join((here / n).read_bytes() for n in _KERNEL_FILES)).hexdigest()
-        stamp = cache / "kernel.sources"
-        if stamp.exists() and stamp.read_text() == digest:
-            return
-        for f in cache.glob("kernel*.nb[ic]"):
-            f.unlink(missing_ok=True)
-        cache.mkdir(exist_ok=True)
-        stamp.write_text(digest)
-    except OSError:
-        pass
-
-
-_drop_stale_cache()
 
 jit = numba.njit(cache=True, nogil=True, _nrt=False)
 jit_inline = numba.njit(cache=True, nogil=True, _nrt=False, inline="always")

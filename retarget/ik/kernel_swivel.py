@@ -57,6 +57,22 @@ def signs_at(fa, fb, fc, e, c, s):
     return key
 
 
+@jit_inline
+def _passed(state, sl):
+    """The sign pattern after passing the root in slot ``sl``: its function's bit set at a d - w (odd slot),
+    cleared at a d + w."""
+    i = sl >> 1
+    return (state & ~(1 << i)) | ((sl & 1) << i)
+
+
+@jit_inline
+def _arc(keyf, o, k, m):
+    """Octant-key length of arc k (root k to root k + 1, the last one round the turn to root 0) and its end's
+    index; keyf[o:o + m] are the sorted keys."""
+    k1 = k + 1 if k < m - 1 else 0
+    return keyf[o + k1] - keyf[o + k] + (TURN if k1 == 0 else 0.0), k1
+
+
 @jit
 def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
     """The swivel of one target: out[:] = (psi, cos psi, sin psi); returns False where no angle is within every
@@ -81,10 +97,10 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
     state = 0
     o = 2 * e
     for i in range(e):
-        # every function's roots are computed and written at fixed places (their keys in the upper half for now,
-        # -1 where missing): nothing here waits on an earlier function's square roots
-        # with r^2 = a^2 + b^2 and S = sqrt(r^2 - c^2) = r sin w, the roots are ((-a c -+ b S), (-b c +- a S)) / r^2:
-        # one square root and one division (|c| <= r is the numpy path's |ratio| <= 1)
+        # every function's roots are computed and written at fixed slots, with a flag in the upper half of keyf
+        # (1 real, -1 missing): nothing here waits on an earlier function's square roots. With r^2 = a^2 + b^2 and
+        # S = sqrt(r^2 - c^2) = r sin w the roots are ((-a c -+ b S), (-b c +- a S)) / r^2: one square root and one
+        # division (|c| <= r is the numpy path's |ratio| <= 1)
         a, b, c = fa[i], fb[i], fc[i]
         r2 = a * a + b * b
         d2 = r2 - c * c
@@ -125,15 +141,11 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
         b = bits[o + k]
         bits[k] = b & _TAG
         bits[o + k] = b & ~_TAG          # the key, untagged, as keyf[o + k]
-    # arc k runs from root k to root k + 1 (the last one round the turn to root 0). A breaker is an arc of real
-    # length outside a limit; runs are walked once round from the first one on.
+    # A breaker is an arc of real length outside a limit; runs are walked once round from the first one on.
     first_breaker = -1
     for k in range(m):
-        sl = bits[k]
-        i = sl >> 1
-        state = (state & ~(1 << i)) | ((sl & 1) << i)
-        nxt = keyf[o + k + 1] if k < m - 1 else keyf[o] + TURN
-        if nxt - keyf[o + k] > _ARC and not table[toff + state]:
+        state = _passed(state, bits[k])
+        if _arc(keyf, o, k, m)[0] > _ARC and not table[toff + state]:
             first_breaker = k
             break
     if first_breaker < 0:               # every angle is feasible
@@ -147,10 +159,8 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
     for _ in range(m):
         k = k + 1 if k < m - 1 else 0
         sl = bits[k]
-        i = sl >> 1
-        state = (state & ~(1 << i)) | ((sl & 1) << i)
-        k1 = k + 1 if k < m - 1 else 0
-        pl = keyf[o + k1] - keyf[o + k] + (TURN if k1 == 0 else 0.0)
+        state = _passed(state, sl)
+        pl, k1 = _arc(keyf, o, k, m)
         if pl <= _ARC:
             continue
         if table[toff + state]:
