@@ -20,7 +20,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from _common import best_of, machine  # noqa: E402
 from rig import humanoid  # noqa: E402
-from rig.profile import load_profile  # noqa: E402
+from robot.profile import load_profile  # noqa: E402
 from retarget.gait import Walker, timing  # noqa: E402
 from retarget.gait.phases import SWING  # noqa: E402
 from retarget.gait.robot import RobotGait  # noqa: E402

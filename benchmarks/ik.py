@@ -147,7 +147,7 @@ def main():
     out["numpy_reference"]["stages_ns_per_target_chunk_8192"] = stages
 
     # the 6-DOF servo leg of the shipped simulated humanoid (hip yaw/roll/pitch, knee, ankle pitch/roll)
-    from rig.profile import load_profile
+    from robot.profile import load_profile
     from retarget.ik import ServoLimb
     leg = ServoLimb(load_profile(Path(__file__).resolve().parents[1] / "profiles" / "sim_humanoid.toml"),
                     "l_hip", "l_knee", "l_ankle")

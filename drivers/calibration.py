@@ -17,21 +17,16 @@ servo's own Homing_Offset has been applied):
   brought back to the same readings), ``ticks_per_rev``: encoder ticks per full turn (4096, or 1228.8 for
   1024 ticks over 300 degrees).
 
-The profile keeps these in ``[calibration.<actuator>]`` tables (see :func:`read_calibration`,
-:func:`write_calibration`); LeRobot's calibration JSON converts both ways (:func:`to_lerobot`, :func:`from_lerobot`).
+These are tick math only; the profile's ``[calibration.<actuator>]`` tables and LeRobot's calibration JSON are read
+and written by :mod:`robot.calibration`.
 """
 from __future__ import annotations
 
-import json
 import math
-import os
-import re
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
 import numpy as np
-import tomlkit
 
 from .errors import BusError
 
@@ -168,136 +163,6 @@ def centre_seam(cal: JointCalibration, offset_sign: int = 1) -> JointCalibration
     shift = min(max((shift + n // 2) % n - n // 2, 1 - n // 2), n // 2 - 1)
     return replace(cal, zero=(cal.zero + shift) % n, range_min=(cal.range_min + shift) % n,
                    range_max=(cal.range_max + shift) % n, homing_offset=cal.homing_offset + offset_sign * shift)
-
-
-# ---- the profile's [calibration.<actuator>] tables ----------------------------------------------------------------
-
-_FIELDS = ("zero", "direction", "range_min", "range_max", "homing_offset", "ticks_per_rev", "wraps_at")
-
-
-def _line_of(text: str, name: str, key: str | None = None) -> int | None:
-    m = re.search(r"^[ \t]*\[\s*calibration\s*\.\s*\"?" + re.escape(name) + r"\"?\s*\]", text, re.MULTILINE)
-    if not m:
-        return None
-    line = text.count("\n", 0, m.start()) + 1
-    if key:
-        k = re.compile(r"^[ \t]*" + re.escape(key) + r"\s*=", re.MULTILINE).search(text, m.end())
-        nxt = re.compile(r"^[ \t]*\[", re.MULTILINE).search(text, m.end())
-        if k and (not nxt or k.start() < nxt.start()):
-            line = text.count("\n", 0, k.start()) + 1
-    return line
-
-
-def _where(path, line) -> str:
-    return f"{path}:{line}: " if line else f"{path}: "
-
-
-def read_calibration(path: str | os.PathLike) -> dict[str, JointCalibration]:
-    """The ``[calibration.<actuator>]`` tables of a profile (empty if it has none)."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise CalibrationError(f"{path}: cannot read profile: {e.strerror}") from None
-    try:
-        doc = tomlkit.parse(text)
-    except tomlkit.exceptions.ParseError as e:
-        raise CalibrationError(f"{path}:{e.line}: not valid TOML: {e}") from None
-    out = {}
-    for name, table in doc.get("calibration", {}).items():
-        if not isinstance(table, Mapping):
-            raise CalibrationError(f"{_where(path, _line_of(text, name))}calibration.{name} must be a table")
-        unknown = set(table) - set(_FIELDS)
-        if unknown:
-            key = sorted(unknown)[0]
-            raise CalibrationError(f"{_where(path, _line_of(text, name, key))}calibration.{name}: unknown key {key!r} "
-                                   f"(known: {', '.join(_FIELDS)})")
-        if "zero" not in table:
-            raise CalibrationError(f"{_where(path, _line_of(text, name))}calibration.{name} needs 'zero'")
-        kw = {}
-        for key in _FIELDS:
-            if key in table:
-                v = table[key]
-                want = float if key == "ticks_per_rev" else int
-                if isinstance(v, bool) or not isinstance(v, (int, float)) or (want is int and v != int(v)):
-                    raise CalibrationError(f"{_where(path, _line_of(text, name, key))}calibration.{name}.{key} must be "
-                                           f"{'a number' if want is float else 'an integer'}, got {v!r}")
-                kw[key] = want(v)
-        try:
-            out[name] = JointCalibration(**kw)
-        except CalibrationError as e:
-            raise CalibrationError(f"{_where(path, _line_of(text, name))}calibration.{name}: {e}") from None
-    return out
-
-
-def write_calibration(path: str | os.PathLike, cals: Mapping[str, JointCalibration]) -> None:
-    """Set ``[calibration.<actuator>]`` for each entry of ``cals`` in the profile, keeping every other line and comment."""
-    path = Path(path)
-    text = path.read_text()
-    doc = tomlkit.parse(text)
-    if "calibration" not in doc:
-        doc.add(tomlkit.nl())
-        doc.add(tomlkit.comment("Written by `marionette calibrate`: servo readings in ticks, see drivers/calibration.py."))
-        doc.add("calibration", tomlkit.table(is_super_table=True))
-    section = doc["calibration"]
-    for name, c in cals.items():
-        t = tomlkit.table()
-        for key in _FIELDS:
-            v = getattr(c, key)
-            t.add(key, float(v) if key == "ticks_per_rev" else int(v))
-        section[name] = t
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(tomlkit.dumps(doc))
-    os.replace(tmp, path)  # a crash mid-write must not leave half a profile
-
-
-# ---- LeRobot's calibration JSON ----------------------------------------------------------------------------------
-
-def to_lerobot(cals: Mapping[str, JointCalibration], ids: Mapping[str, int]) -> dict:
-    """LeRobot's ``{motor: {"id", "drive_mode", "homing_offset", "range_min", "range_max"}}`` (raw ticks).
-
-    LeRobot has no zero field: it takes the middle of the range as 0 degrees, so a zero elsewhere does not survive
-    a round trip through LeRobot (everything else does).
-    """
-    return {name: {"id": int(ids[name]), "drive_mode": 1 if c.direction < 0 else 0, "homing_offset": int(c.homing_offset),
-                   "range_min": int(c.range_min), "range_max": int(c.range_max)} for name, c in cals.items()}
-
-
-def from_lerobot(data: Mapping, source: str = "LeRobot calibration") -> tuple[dict[str, JointCalibration], dict[str, int]]:
-    """Inverse of :func:`to_lerobot`: (calibrations with zero at mid-range, ids)."""
-    cals, ids = {}, {}
-    if not isinstance(data, Mapping):
-        raise CalibrationError(f"{source}: expected an object of motors, got {type(data).__name__}")
-    for name, m in data.items():
-        try:
-            lo, hi = int(m["range_min"]), int(m["range_max"])
-            ids[name] = int(m["id"])
-            n = 4096
-            wraps = n if 0 <= lo < n and 0 <= hi < n else 0
-            mid = (lo + ((hi - lo) % n) // 2) % n if wraps else (lo + hi) // 2
-            cals[name] = JointCalibration(zero=int(mid), direction=-1 if int(m.get("drive_mode", 0)) else 1,
-                                          range_min=lo, range_max=hi, homing_offset=int(m.get("homing_offset", 0)),
-                                          wraps_at=wraps)
-        except KeyError as e:
-            raise CalibrationError(f"{source}: motor {name!r} lacks {e.args[0]!r}") from None
-        except (TypeError, ValueError) as e:
-            raise CalibrationError(f"{source}: motor {name!r}: {e}") from None
-    return cals, ids
-
-
-def read_lerobot_json(path: str | os.PathLike) -> tuple[dict[str, JointCalibration], dict[str, int]]:
-    path = Path(path)
-    try:
-        data = json.loads(path.read_text())
-    except OSError as e:
-        raise CalibrationError(f"{path}: cannot read: {e.strerror}") from None
-    except json.JSONDecodeError as e:
-        raise CalibrationError(f"{path}:{e.lineno}: not valid JSON: {e.msg}") from None
-    return from_lerobot(data, str(path))
-
-
-def write_lerobot_json(path: str | os.PathLike, cals: Mapping[str, JointCalibration], ids: Mapping[str, int]) -> None:
-    Path(path).write_text(json.dumps(to_lerobot(cals, ids), indent=4) + "\n")
 
 
 def table_for(names: Iterable[str], cals: Mapping[str, JointCalibration], default: JointCalibration) -> CalibrationTable:

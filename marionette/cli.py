@@ -12,11 +12,12 @@ import typer
 
 from drivers import BusError
 from retarget import RetargetError
+from robot import RobotError
 from rig import RigError
 from viewer import ViewerError
 
-USER_ERRORS = (RigError, BusError, RetargetError, ViewerError)
-COMMAND_MODULES = ("rig", "sim", "serial", "ik", "walk", "view", "puppet", "demo")
+USER_ERRORS = (RigError, BusError, RobotError, RetargetError, ViewerError)
+COMMAND_MODULES = ("rig", "sim", "serial", "calibrate", "ik", "walk", "view", "puppet", "demo")
 
 app = typer.Typer(name="marionette", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
                   help="Hardware puppeteering and robot retargeting on simulated or real servo buses.")

@@ -14,9 +14,9 @@ from typing import Callable, Iterable, Protocol
 import numpy as np
 
 from rig.clip import Clip, Pose
-from rig.profile import Profile
+from robot.profile import Profile
 
-from .actuation import actuator_to_joint_rotations, joint_to_actuator_angles
+from robot.actuation import actuator_to_joint_rotations, joint_to_actuator_angles
 
 
 @dataclass

@@ -13,6 +13,8 @@ group in the profile's safe state.
 """
 from __future__ import annotations
 
+import signal
+import threading
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
@@ -134,11 +136,26 @@ class ActuatorGroup(ABC):
             self.disable()
 
     def __enter__(self):
+        # `kill` (SIGTERM) would end the process without unwinding this block and leave torque on: turn it into
+        # the same path as Ctrl-C while the group is open (main thread only; a handler someone set is kept).
+        self._old_term = None
+        if threading.current_thread() is threading.main_thread() and \
+                signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):
+            self._old_term = signal.signal(signal.SIGTERM, _terminate)
         return self
 
     def __exit__(self, *exc):
         try:
             self.safe()
         finally:
-            self.close()
+            try:
+                self.close()
+            finally:
+                if getattr(self, "_old_term", None) is not None:
+                    signal.signal(signal.SIGTERM, self._old_term)
+                    self._old_term = None
         return False
+
+
+def _terminate(signum, frame):
+    raise KeyboardInterrupt("terminated (SIGTERM)")

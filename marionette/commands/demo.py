@@ -16,12 +16,12 @@ import numpy as np
 import typer
 
 from rig.bvh import write_bvh
-from rig.profile import load_profile
-from retarget.actuation import actuator_clip
+from robot.profile import load_profile
+from robot.actuation import actuator_clip
 from retarget.gait.checks import walk_summary
 from retarget.gait.plots import plot_walk
 from retarget.gait.robot import RobotGait
-from retarget.hardware import Motors
+from robot.hardware import Hardware
 from retarget.loop import ActuatorSource, ActuatorStage, Frame, Loop, MotorSink, RetargetStage
 from retarget.retarget import Retargeter
 
@@ -63,7 +63,7 @@ def demo(out: Path = typer.Option(Path("out"), "--out", help="Folder for the fil
     walk_angles = rw.angles
     period = 1.0 / hum.rate_hz
 
-    with Motors(pup) as puppet, Motors(hum) as robot:
+    with Hardware(pup) as puppet, Hardware(hum) as robot:
         found = puppet.check() + robot.check()
         say(f"3/5 buses: {len(found)} servos answered ({hum.buses['body'].port} via dynamixel_sdk, "
             f"{pup.buses['arm'].port} via scservo_sdk)")
@@ -120,7 +120,7 @@ def demo(out: Path = typer.Option(Path("out"), "--out", help="Folder for the fil
         say("wrote " + ", ".join(summary["files"]))
 
 
-def _settle(robot: Motors, pose: np.ndarray, rate_hz: float, seconds: float = 1.5) -> None:
+def _settle(robot: Hardware, pose: np.ndarray, rate_hz: float, seconds: float = 1.5) -> None:
     """Walk the servos to the first pose at the slew limit, so the loop starts from where the gait starts."""
     import time
 

@@ -40,7 +40,7 @@ def ik(limb: str = typer.Argument(..., help=f"Which limb: {LIMB_HELP}"),
     names = LIMBS[limb]
     target = np.array([x, y, z], float)
     if profile is not None:
-        from rig.profile import load_profile
+        from robot.profile import load_profile
 
         solver = ServoLimb(load_profile(profile), *names)
     else:

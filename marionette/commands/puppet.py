@@ -10,11 +10,11 @@ from typing import Optional
 import numpy as np
 import typer
 
-from retarget.hardware import Motors
+from robot.hardware import Hardware
 from retarget.loop import ActuatorSource, ActuatorStage, Frame, Loop, MotorSink, Recorder, RetargetStage
 from retarget.retarget import Retargeter
 from rig.bvh import write_bvh
-from rig.profile import load_profile
+from robot.profile import load_profile
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
 
@@ -56,7 +56,7 @@ def puppet(source: Path = typer.Option(PROFILES / "sim_puppet_arm.toml", "--sour
     if src.kind != "puppet":
         raise typer.BadParameter(f"{source} is a {src.kind} profile, not a puppet", param_hint="--source")
     hz = rate or dst.rate_hz
-    with Motors(src) as puppet_motors, Motors(dst) as robot:
+    with Hardware(src) as puppet_motors, Hardware(dst) as robot:
         for note in puppet_motors.notes + robot.notes:
             print(f"note: {note}", file=sys.stderr)
         puppet_motors.check()

@@ -88,7 +88,7 @@ def walk_cmd(
     else:
         path = GaitPath.straight(math.radians(heading))
     if profile is not None:
-        from rig.profile import load_profile
+        from robot.profile import load_profile
         from retarget.gait.robot import RobotGait
 
         gait = RobotGait(load_profile(profile))

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rig.profile import AXES, Profile
+from robot.profile import AXES, Profile
 from rig.rotation import axis_matrix, matrix_to_quat, quat_to_matrix
 
 from ..errors import RetargetError

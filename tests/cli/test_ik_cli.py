@@ -1,4 +1,4 @@
-from rig.profile import load_profile
+from robot.profile import load_profile
 
 
 def test_ik_solves_a_reachable_target_exactly(cli):

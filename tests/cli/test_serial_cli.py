@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from drivers.bus import open_bus
-from drivers.calibration import read_calibration, write_calibration
-from drivers.motors import Joint, MotorGroup
+from robot.calibration import read_calibration, write_calibration
+from robot.serial_group import Joint, SerialGroup
 from drivers.sim import bus_for_url, forget
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
@@ -159,7 +159,7 @@ def test_calibrate_captures_zero_direction_and_range_and_writes_the_profile(cli,
     # What a user notices: with the new calibration the joints read in radians from their zero pose.
     joints = [Joint("shoulder", 1, -1.0, 1.0, 3.0, cals["shoulder"]), Joint("elbow", 2, -2.0, 0.0, 3.0, cals["elbow"]),
               Joint("wrist", 3, -1.0, 1.0, 3.0, cals["wrist"])]
-    with MotorGroup(open_bus(url, "dynamixel2"), joints) as g:
+    with SerialGroup(open_bus(url, "dynamixel2"), joints) as g:
         for pose in ({1: 0.0, 2: 0.0, 3: 0.0}, {1: 0.5, 2: -1.5, 3: -0.7}, {1: -1.0, 2: -0.3, 3: 1.0}):
             for i, a in horn(pose).items():
                 sim.servo(i).move_by_hand(a)
@@ -236,7 +236,7 @@ def test_calibrate_the_shipped_puppet_arm_with_a_joint_across_the_encoder_seam(c
     assert not wrist.crosses_seam and wrist.homing_offset != 0
     assert sim.servo(6).get("Homing_Offset") == wrist.homing_offset  # the seam moved out of the travel, in the servo
     joints = [Joint("wrist_roll", 6, -1.5, 1.5, 3.0, wrist)]
-    with MotorGroup(open_bus(url, "feetech-sts"), joints) as g:
+    with SerialGroup(open_bus(url, "feetech-sts"), joints) as g:
         seen = []
         for q in np.linspace(-0.9, 0.9, 10):  # raw readings would jump by 4096 ticks part-way through
             sim.servo(6).move_by_hand(zero[6] + q)

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rig.profile import load_profile
+from robot.profile import load_profile
 from retarget.gait.balance import centre_of_mass, polygon_margin, zmp
 from retarget.gait.checks import foot_slip, swing_clearance
 from retarget.gait.robot import HUMAN_LEG, RobotGait

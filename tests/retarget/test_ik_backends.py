@@ -58,7 +58,7 @@ def test_single_targets_agree_and_bad_backend_is_refused():
 
 def test_servo_limbs_take_the_backend_too():
     from pathlib import Path
-    from rig.profile import load_profile
+    from robot.profile import load_profile
     # the puppet arm: three shoulder servos, the elbow, two wrist servos (the wrist's pin only matters with an
     # orientation, so position solves run on the kernel)
     prof = load_profile(Path(__file__).resolve().parents[2] / "profiles" / "sim_puppet_arm.toml")

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from rig import forward_kinematics
-from rig.profile import load_profile
+from robot.profile import load_profile
 from rig.rotation import axis_matrix, quat_identity
 from retarget import RetargetError
 from retarget.ik import ServoLimb

@@ -1,4 +1,4 @@
-"""MotorGroup: radians in and out, goals held to joint limits and slew limits, the safe state on every way out."""
+"""SerialGroup: radians in and out, goals held to joint limits and slew limits, the safe state on every way out."""
 import math
 import time
 
@@ -8,7 +8,8 @@ import pytest
 from drivers import BusError
 from drivers.bus import open_bus
 from drivers.calibration import JointCalibration, centre_seam
-from drivers.motors import Joint, LimitError, MotorGroup
+from robot import LimitError, RobotError
+from robot.serial_group import Joint, SerialGroup
 from drivers.sim import SimBus, forget, register
 
 TICKS_PER_RAD = 4096 / (2 * math.pi)
@@ -38,6 +39,19 @@ class FakeClock:
         return self.t
 
 
+class GroupClock:
+    """The group's slew clock, moved on only by the test (no test here waits on the machine's clock)."""
+
+    def __init__(self):
+        self.t = 100.0
+
+    def __call__(self):
+        return self.t
+
+    def advance(self, dt):
+        self.t += dt
+
+
 def settle(sim, dt=0.01):
     sim.clock.t += dt
     sim.step()
@@ -50,7 +64,8 @@ def joints3(cals=(None, None, None)):
 
 def test_reads_radians_and_writes_goals_in_one_sync_write(sim_url):
     url, sim = sim_url()
-    with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
+    clock = GroupClock()
+    with SerialGroup(open_bus(url, "dynamixel2"), joints3(), clock=clock) as g:
         sim.servo(2).move_by_hand(0.6)
         settle(sim)
         assert np.allclose(g.read(), [0, 0.6, 0], atol=1 / TICKS_PER_RAD)
@@ -59,7 +74,7 @@ def test_reads_radians_and_writes_goals_in_one_sync_write(sim_url):
         assert sim.servo(2).get("Goal_Position") == round(2048 + 0.6 * TICKS_PER_RAD)  # holds where it was
         settle(sim, 0.5)
         assert np.allclose(g.read(), [0, 0.6, 0], atol=1 / TICKS_PER_RAD)  # no jump on torque on
-        time.sleep(0.03)
+        clock.advance(0.03)
         sent = g.write([0.02, 0.62, -0.02])
         assert np.allclose(sent, [0.02, 0.62, -0.02])
         g.bus.ping(1)
@@ -70,7 +85,7 @@ def test_reads_radians_and_writes_goals_in_one_sync_write(sim_url):
 
 def test_goal_outside_a_joint_limit_is_refused_and_nothing_is_sent(sim_url):
     url, sim = sim_url()
-    with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
+    with SerialGroup(open_bus(url, "dynamixel2"), joints3()) as g:
         g.enable()
         before = [sim.servo(i).get("Goal_Position") for i in (1, 2, 3)]
         with pytest.raises(LimitError, match=r"knee: goal -0.1000 rad is outside its limits 0.0000..2.0000"):
@@ -83,27 +98,33 @@ def test_goal_outside_a_joint_limit_is_refused_and_nothing_is_sent(sim_url):
 
 def test_goal_faster_than_the_slew_limit_is_refused_or_clamped(sim_url):
     url, sim = sim_url()
-    with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
+    clock = GroupClock()
+    with SerialGroup(open_bus(url, "dynamixel2"), joints3(), clock=clock) as g:
         g.enable()
         with pytest.raises(LimitError, match=r"hip: a step of 0.4000 rad .* exceeds its slew limit of 2.000 rad/s"):
             g.write([0.4, 0.0, 0.0])
-        time.sleep(0.01)
+        clock.advance(0.01)
         sent = g.write([0.4, 0.0, 0.0], clamp=True)
-        # at most max_velocity x the time since the last goal (capped: a stalled loop earns no bigger jump)
-        assert 0 < sent[0] <= 2.0 * g.max_step_time + 1e-9 and sent[1] == 0 and sent[2] == 0
-        with pytest.raises(BusError, match="torque is off"):
+        # exactly max_velocity x the time since the last goal
+        assert np.allclose(sent, [2.0 * 0.01, 0.0, 0.0])
+        clock.advance(10.0)   # a stalled loop earns no bigger jump than one max_step_time's worth
+        again = g.write([0.4, 0.0, 0.0], clamp=True)
+        assert np.isclose(again[0] - sent[0], 2.0 * g.limits.max_step_time)
+        with pytest.raises(RobotError, match="torque is off"):
             g.disable()
             g.write(sent)
 
 
 def test_move_to_reaches_the_goal_at_the_slew_limit(sim_url):
     url, sim = sim_url()
-    with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
+    clock = GroupClock()
+    with SerialGroup(open_bus(url, "dynamixel2"), joints3(), clock=clock) as g:
         g.enable()
-        t0 = time.monotonic()
-        g.move_to([0.3, 0.5, -0.3], rate_hz=200)
-        # the knee's 0.5 rad at 2 rad/s cannot be quicker (less the one step a max_step_time gap allows)
-        assert time.monotonic() - t0 >= (0.5 - 2.0 * g.max_step_time) / 2.0
+        t0 = clock()
+        sent = g.move_to([0.3, 0.5, -0.3], rate_hz=200, sleep=clock.advance)
+        assert np.allclose(sent, [0.3, 0.5, -0.3], atol=1e-3)
+        # the knee's 0.5 rad at 2 rad/s takes 0.25 s of the group's clock, to within one tick
+        assert 0.25 - 0.005 <= clock() - t0 <= 0.25 + 0.005 + 1e-9
         with pytest.raises(LimitError, match="knee"):
             g.move_to([0.0, 3.0, 0.0])
 
@@ -111,7 +132,7 @@ def test_move_to_reaches_the_goal_at_the_slew_limit(sim_url):
 def test_an_exception_inside_the_block_still_leaves_torque_off(sim_url):
     url, sim = sim_url()
     with pytest.raises(RuntimeError, match="boom"):
-        with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
+        with SerialGroup(open_bus(url, "dynamixel2"), joints3()) as g:
             g.enable()
             raise RuntimeError("boom")
     assert not any(sim.servo(i).torque for i in (1, 2, 3))
@@ -119,7 +140,7 @@ def test_an_exception_inside_the_block_still_leaves_torque_off(sim_url):
 
 def test_hold_safe_state_keeps_torque(sim_url):
     url, sim = sim_url()
-    with MotorGroup(open_bus(url, "dynamixel2"), joints3(), safe_state="hold") as g:
+    with SerialGroup(open_bus(url, "dynamixel2"), joints3(), safe_state="hold") as g:
         g.enable()
     assert all(sim.servo(i).torque for i in (1, 2, 3))
 
@@ -127,15 +148,15 @@ def test_hold_safe_state_keeps_torque(sim_url):
 def test_check_names_missing_actuators(sim_url):
     url, sim = sim_url()
     sim.unplug(3)
-    with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
+    with SerialGroup(open_bus(url, "dynamixel2"), joints3()) as g:
         with pytest.raises(BusError, match=r"no answer from ankle \(ID 3\)"):
             g.check()
     wrong = joints3()
     wrong[0].model = "xm430-w350"
-    with MotorGroup(open_bus(url, "dynamixel2"), wrong) as g:
+    with SerialGroup(open_bus(url, "dynamixel2"), wrong) as g:
         with pytest.raises(BusError, match=r"hip \(ID 1\) .* is a xl430-w250, but the profile says xm430-w350"):
             g.check()
-    with MotorGroup(open_bus(url, "dynamixel2", 57600), joints3()) as g:  # the servos listen at 1 Mbaud
+    with SerialGroup(open_bus(url, "dynamixel2", 57600), joints3()) as g:  # the servos listen at 1 Mbaud
         with pytest.raises(BusError, match=r"no servo answers .*57600 baud.*--all-bauds"):
             g.check()
 
@@ -148,7 +169,7 @@ def test_calibrated_travel_across_the_seam_reads_and_drives_wrap_free(sim_url):
     cal = centre_seam(raw, offset_sign=-1)
     assert not cal.crosses_seam
     joint = [Joint("wrist", 1, -1.0, 1.0, 3.0, cal)]
-    with MotorGroup(open_bus(url, "feetech-sts"), joint) as g:
+    with SerialGroup(open_bus(url, "feetech-sts"), joint) as g:
         assert g.apply_homing() == ["wrist"]      # a fresh (or swapped) servo gets the profile's offset
         assert g.apply_homing() == []
         for angle in (-0.5, 0.0, 0.3, 0.6):       # 0.3 rad and up lie past the raw seam
@@ -164,7 +185,7 @@ def test_calibrated_travel_across_the_seam_reads_and_drives_wrap_free(sim_url):
 
 def test_an_overloaded_servo_is_named_and_no_more_goals_are_sent(sim_url):
     url, sim = sim_url()
-    with MotorGroup(open_bus(url, "dynamixel2"), joints3()) as g:
+    with SerialGroup(open_bus(url, "dynamixel2"), joints3()) as g:
         g.enable()
         sim.servo(2).external_torque = 3.0  # twice the XL430's stall torque, held
         for _ in range(20):
@@ -181,8 +202,8 @@ def test_an_overloaded_servo_is_named_and_no_more_goals_are_sent(sim_url):
 CLIENT = r"""
 import sys, time
 from drivers.bus import open_bus
-from drivers.motors import Joint, MotorGroup
-with MotorGroup(open_bus(sys.argv[1], "dynamixel2"), [Joint("hip", 1, -0.5, 0.5, 2.0)]) as g:
+from robot.serial_group import Joint, SerialGroup
+with SerialGroup(open_bus(sys.argv[1], "dynamixel2"), [Joint("hip", 1, -0.5, 0.5, 2.0)]) as g:
     g.enable()
     print("enabled", flush=True)
     time.sleep(30)

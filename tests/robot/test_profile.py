@@ -2,8 +2,8 @@ from pathlib import Path
 
 import pytest
 
-from rig import RigError
-from rig.profile import load_profile
+from robot import RobotError
+from robot.profile import load_profile
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
 
@@ -45,11 +45,11 @@ axis = "x"
 def test_bad_profiles_name_file_line_and_problem(tmp_path, edit, line, words):
     p = tmp_path / "robot.toml"
     p.write_text(edit(BASE))
-    with pytest.raises(RigError, match=words) as e:
+    with pytest.raises(RobotError, match=words) as e:
         load_profile(p)
     assert e.value.file.endswith("robot.toml") and e.value.line == line, str(e.value)
 
 
 def test_missing_profile():
-    with pytest.raises(RigError, match="no such profile file"):
+    with pytest.raises(RobotError, match="no such profile file"):
         load_profile("/nonexistent/robot.toml")

@@ -3,9 +3,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from rig.profile import load_profile
+from robot.profile import load_profile
 from rig.rotation import quat_from_axis_angle, quat_to_matrix
-from retarget.actuation import actuator_clip, actuator_to_joint_rotations, joint_to_actuator_angles
+from robot.actuation import actuator_clip, actuator_to_joint_rotations, joint_to_actuator_angles
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
 

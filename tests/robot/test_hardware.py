@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import drivers.sim as sim
-from drivers.motors import LimitError
-from rig.profile import load_profile
-from retarget.hardware import Motors
+from robot import LimitError
+from robot.profile import load_profile
+from robot.hardware import Hardware
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
 
@@ -29,15 +29,17 @@ def _torques(profile):
 
 def test_motors_follow_goals_and_leave_torque_off(humanoid_profile):
     p = humanoid_profile
-    with Motors(p) as m:
+    t = [0.0]
+    with Hardware(p, clock=lambda: t[0]) as m:
         assert len(m.check()) == 20
         m.enable()
         assert all(_torques(p))
         goal = np.clip(np.full(20, 0.3), m.lower, m.upper)
+        t[0] += 0.01
         first = m.write(goal, clamp=True)
-        assert np.all(np.abs(first) < 0.3 * 0.5)  # the slew limit (3 rad/s) holds back a jump of 0.3 rad
+        assert np.allclose(np.abs(first), np.minimum(np.abs(goal), 3.0 * 0.01))  # the slew limit, 3 rad/s
         for _ in range(40):
-            time.sleep(0.01)
+            t[0] += 0.01
             sent = m.write(goal, clamp=True)
         assert np.allclose(sent, goal)
         time.sleep(0.3)
@@ -48,7 +50,7 @@ def test_motors_follow_goals_and_leave_torque_off(humanoid_profile):
 def test_an_error_mid_motion_still_leaves_torque_off(humanoid_profile):
     p = humanoid_profile
     with pytest.raises(LimitError, match="outside its limits"):
-        with Motors(p) as m:
+        with Hardware(p) as m:
             m.enable()
             bad = np.zeros(20)
             bad[[a.name for a in p.actuators].index("l_knee")] = -1.0  # a knee cannot bend backwards

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from rig.clip import Clip
-from rig.profile import Profile
+from .profile import Profile
 from rig.rotation import axis_quat, matrix_to_euler, quat_identity, quat_mul, quat_normalize, quat_to_matrix
 
 _NAMES = "XYZ"

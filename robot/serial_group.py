@@ -1,31 +1,27 @@
-"""Many actuators on one bus, in radians, with every goal checked against joint limits and the slew limit.
+"""Serial servos (Dynamixel, Feetech) on one bus as an :class:`~robot.actuator.ActuatorGroup`, in radians.
 
-:class:`MotorGroup` is the layer between a :class:`~drivers.bus.Bus` (register counts) and the rest of the toolkit
-(joint angles, rad). It takes plain numbers (drivers import nothing above them); the CLI builds it from a profile.
-Used as a context manager it leaves the motors in the profile's safe state on every way out, exceptions and
-Ctrl-C included.
+The layer between a :class:`drivers.Bus` (register counts) and the rest of the toolkit (joint angles, rad): every
+goal is checked against the joint limits and the slew limit before one sync write carries it, and leaving the group
+(exceptions and Ctrl-C included) leaves the motors in the profile's safe state.
 """
 from __future__ import annotations
 
-import signal
-import threading
 import time
-from dataclasses import dataclass, field
-from typing import Sequence
+from dataclasses import dataclass
+from typing import Callable, Sequence
 
 import numpy as np
 
-from .bus import Bus
-from .calibration import CalibrationTable, JointCalibration
-from .errors import BusError
-from .models import get_model
+from drivers import Bus, BusError
+from drivers.calibration import CalibrationTable, JointCalibration
+from drivers.models import get_model
+
+from .actuator import SAFE_STATES, ActuatorGroup, ActuatorState
+from .errors import RobotError
+from .limits import Limits
 
 # Sign of Homing_Offset in the reading: Dynamixel X adds it (reading = actual + offset), Feetech STS subtracts it.
 HOMING_SIGN = {"dynamixel2": 1, "feetech-sts": -1}
-
-
-class LimitError(BusError):
-    """A goal outside a joint's limits or faster than its slew limit; nothing was sent."""
 
 
 @dataclass
@@ -52,36 +48,46 @@ def default_calibration(protocol: str, model: str = "") -> JointCalibration:
     return JointCalibration(zero=2048)
 
 
-@dataclass
-class MotorGroup:
-    bus: Bus
-    joints: Sequence[Joint]
-    safe_state: str = "torque_off"        # torque_off | hold
-    max_step_time: float = 0.05           # s; a longer gap between goals earns no bigger step (a stalled loop
-                                          # must not turn into one full-speed jump)
-    torque_on: bool = field(default=False, init=False)
+def _first(table, *names: str) -> str | None:
+    return next((n for n in names if n in table), None)
 
-    def __post_init__(self):
-        self.joints = list(self.joints)
-        if self.safe_state not in ("torque_off", "hold"):
-            raise BusError(f"safe_state must be torque_off or hold, got {self.safe_state!r}")
+
+class SerialGroup(ActuatorGroup):
+    """Servos of one protocol on one :class:`drivers.Bus`, driven in radians.
+
+    ``clock`` times the slew limit (``time.monotonic`` by default; a test or a simulation hands its own).
+    """
+
+    def __init__(self, bus: Bus, joints: Sequence[Joint], safe_state: str = "torque_off", *,
+                 max_step_time: float = 0.05, clock: Callable[[], float] = time.monotonic):
+        self.bus = bus
+        self.joints = list(joints)
+        if safe_state not in SAFE_STATES:
+            raise RobotError(f"safe_state must be one of {', '.join(SAFE_STATES)}, got {safe_state!r}")
+        self.safe_state = safe_state
+        self.torque_on = False
+        self.notes = list(getattr(bus, "notes", []))
         self.names = [j.name for j in self.joints]
         self.ids = tuple(int(j.id) for j in self.joints)  # a tuple: the bus checks it once, not every cycle
         if len(set(self.ids)) != len(self.ids):
-            raise BusError(f"two actuators share ID {next(i for i in self.ids if self.ids.count(i) > 1)}")
+            raise RobotError(f"two actuators share ID {next(i for i in self.ids if self.ids.count(i) > 1)}")
         cals = [j.calibration or default_calibration(self.bus.protocol, j.model) for j in self.joints]
         self.table = CalibrationTable(cals)
         lo, hi = self.table.limits()
-        self.lower = np.maximum(np.array([j.lower for j in self.joints], float), lo)
-        self.upper = np.minimum(np.array([j.upper for j in self.joints], float), hi)
-        empty = np.nonzero(self.lower > self.upper)[0]
+        lower = np.maximum(np.array([j.lower for j in self.joints], float), lo)
+        upper = np.minimum(np.array([j.upper for j in self.joints], float), hi)
+        empty = np.nonzero(lower > upper)[0]
         if empty.size:
             j = self.joints[empty[0]]
-            raise BusError(f"{j.name}: its limits {j.lower:.3f}..{j.upper:.3f} rad lie outside its calibrated travel "
-                           f"{lo[empty[0]]:.3f}..{hi[empty[0]]:.3f} rad; recalibrate or fix the profile")
-        self.max_velocity = np.array([j.max_velocity for j in self.joints], float)
-        self.last_goal: np.ndarray | None = None
-        self.last_time = 0.0
+            raise RobotError(f"{j.name}: its limits {j.lower:.3f}..{j.upper:.3f} rad lie outside its calibrated "
+                             f"travel {lo[empty[0]]:.3f}..{hi[empty[0]]:.3f} rad; recalibrate or fix the profile")
+        self.limits = Limits(self.names, lower, upper, [j.max_velocity for j in self.joints], clock=clock,
+                             max_step_time=max_step_time)
+
+    # the slew reference, as the older MotorGroup named it
+    @property
+    def last_goal(self) -> np.ndarray | None:
+        return self.limits.last_goal
 
     # -- checks
     def check(self) -> list[dict]:
@@ -120,11 +126,39 @@ class MotorGroup:
         """(A,) joint angles, rad."""
         return self.table.to_radians(self.read_ticks())
 
+    def read_state(self) -> ActuatorState:
+        """Every Present_* register the servos have, in SI units (one group read each)."""
+        t = self.limits.clock()
+        table = self.bus.family.table
+        state = ActuatorState.unknown(len(self.ids), self.read(), t)
+        models = [get_model(j.model) if j.model else None for j in self.joints]
+
+        def per_servo(name, unit):
+            raw = self.bus.sync_read(self.ids, name).astype(float)
+            scale = np.array([m.units.get(unit, np.nan) if m else np.nan for m in models])
+            return raw * scale
+
+        if (v := _first(table, "Present_Velocity", "Present_Speed")):
+            state.velocity = per_servo(v, "velocity") * self.table.direction
+        if "Present_Load" in table or any(m and "load" in m.units for m in models):
+            name = _first(table, "Present_Load", "Present_Current")
+            stall = np.array([m.stall_torque if m else np.nan for m in models])
+            state.effort = per_servo(name, "load") * stall * self.table.direction
+        if (v := _first(table, "Present_Input_Voltage", "Present_Voltage")):
+            state.voltage = per_servo(v, "voltage")
+        if "Present_Temperature" in table:
+            state.temperature = per_servo("Present_Temperature", "temperature")
+        if "Hardware_Error_Status" in table:
+            state.error = self.bus.sync_read(self.ids, "Hardware_Error_Status").astype(np.int64)
+        else:
+            state.error = np.array([self.bus.alarms.get(i, 0) for i in self.ids], np.int64)
+        state.faults = self.faults()
+        return state
+
     # -- torque
     def apply_homing(self) -> list[str]:
         """Write each calibration's Homing_Offset where the servo holds another (e.g. after a swap; torque off)."""
-        sign = HOMING_SIGN.get(self.bus.protocol)
-        if sign is None:
+        if HOMING_SIGN.get(self.bus.protocol) is None:
             return []
         changed = []
         want = np.array([c.homing_offset for c in self.table.cals])
@@ -142,100 +176,51 @@ class MotorGroup:
         self.bus.sync_write(self.ids, "Goal_Position", self.table.to_ticks(present))
         self.bus.torque(self.ids, True)
         self.torque_on = True
-        self.last_goal, self.last_time = present, time.monotonic()
+        self.limits.sent(present, None)
 
     def disable(self) -> None:
         self.bus.torque(self.ids, False)
         self.torque_on = False
 
     def safe(self) -> None:
-        """Leave the motors in the profile's safe state (torque off unless it says hold)."""
-        if self.safe_state == "torque_off" and not self.bus.closed:
-            self.disable()
+        if not self.bus.closed:
+            super().safe()
 
     # -- goals
     def check_limits(self, goal) -> np.ndarray:
-        """(A,) goal, rad; raises :class:`LimitError` naming the first joint outside its limits."""
-        goal = np.asarray(goal, dtype=float).reshape(len(self.joints))
-        if not np.all(np.isfinite(goal)):
-            k = int(np.nonzero(~np.isfinite(goal))[0][0])
-            raise LimitError(f"{self.names[k]}: goal is {goal[k]}, not a number of radians")
-        bad = np.nonzero((goal < self.lower - 1e-9) | (goal > self.upper + 1e-9))[0]
-        if bad.size:
-            k = int(bad[0])
-            raise LimitError(f"{self.names[k]}: goal {goal[k]:.4f} rad is outside its limits "
-                             f"{self.lower[k]:.4f}..{self.upper[k]:.4f} rad; nothing was sent")
-        return goal
+        return self.limits.check_limits(goal)
 
     def check_goal(self, goal, now: float | None = None) -> np.ndarray:
-        """Raise :class:`LimitError` naming the first joint whose goal breaks its limit or slew limit."""
-        goal = self.check_limits(goal)
-        if self.last_goal is not None:
-            now = time.monotonic() if now is None else now
-            dt = min(max(now - self.last_time, 0.0), self.max_step_time)
-            step = np.abs(goal - self.last_goal)
-            allowed = self.max_velocity * dt + 1e-6
-            fast = np.nonzero(step > allowed)[0]
-            if fast.size:
-                k = int(fast[0])
-                raise LimitError(f"{self.names[k]}: a step of {step[k]:.4f} rad in {dt * 1e3:.1f} ms exceeds its slew "
-                                 f"limit of {self.max_velocity[k]:.3f} rad/s; nothing was sent")
-        return goal
+        return self.limits.check_goal(goal, now)
 
     def clamp(self, goal, now: float | None = None) -> np.ndarray:
-        """The nearest goal that passes :meth:`check_goal` (limits first, then the slew limit)."""
-        goal = np.clip(np.asarray(goal, dtype=float).reshape(len(self.joints)), self.lower, self.upper)
-        if self.last_goal is not None:
-            now = time.monotonic() if now is None else now
-            dt = min(max(now - self.last_time, 0.0), self.max_step_time)
-            d = self.max_velocity * dt
-            goal = np.clip(goal, self.last_goal - d, self.last_goal + d)
-        return goal
+        return self.limits.clamp(goal, now)
 
-    def write(self, goal, *, clamp: bool = False) -> np.ndarray:
+    def write(self, goal, *, clamp: bool = False, now: float | None = None) -> np.ndarray:
         """Send (A,) goal angles (rad) in one sync write; returns what was sent."""
         if not self.torque_on:
-            raise BusError("torque is off: call enable() before sending goals")
+            raise RobotError("torque is off: call enable() before sending goals")
         bad = self.faults()
         if bad:
             name, what = next(iter(bad.items()))
             i = self.ids[self.names.index(name)]
             raise BusError(f"{name} (ID {i}) reports {what}: it drops torque until rebooted (power-cycle it, or "
                            "the reboot instruction); nothing was sent")
-        now = time.monotonic()
-        goal = self.clamp(goal, now) if clamp else self.check_goal(goal, now)
-        self.bus.sync_write(self.ids, "Goal_Position", self.table.to_ticks(goal))
-        self.last_goal, self.last_time = goal, now
-        return goal
+        return super().write(goal, clamp=clamp, now=now)
 
-    def move_to(self, goal, rate_hz: float = 100.0, tolerance: float = 1e-3) -> np.ndarray:
+    def send(self, goal: np.ndarray) -> None:
+        self.bus.sync_write(self.ids, "Goal_Position", self.table.to_ticks(goal))
+
+    def move_to(self, goal, rate_hz: float = 100.0, tolerance: float = 1e-3,
+                sleep: Callable[[float], None] = time.sleep) -> np.ndarray:
         """Step toward ``goal`` (rad, inside the limits) at the slew limit, one sync write per tick; blocks."""
         target = self.check_limits(goal)
         period = 1.0 / rate_hz
         while True:
-            time.sleep(period)
+            sleep(period)
             sent = self.write(target, clamp=True)
             if np.all(np.abs(sent - target) <= tolerance):
                 return sent
 
-    def __enter__(self):
-        # `kill` (SIGTERM) would end the process without unwinding this block and leave torque on: turn it into
-        # the same path as Ctrl-C while the group is open (main thread only; a handler someone set is kept).
-        self._old_term = None
-        if threading.current_thread() is threading.main_thread() and \
-                signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):
-            self._old_term = signal.signal(signal.SIGTERM, _terminate)
-        return self
-
-    def __exit__(self, *exc):
-        try:
-            self.safe()
-        finally:
-            self.bus.close()
-            if self._old_term is not None:
-                signal.signal(signal.SIGTERM, self._old_term)
-        return False
-
-
-def _terminate(signum, frame):
-    raise KeyboardInterrupt("terminated (SIGTERM)")
+    def close(self) -> None:
+        self.bus.close()

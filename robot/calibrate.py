@@ -1,0 +1,162 @@
+"""The calibration workflow: capture each joint's zero, direction and range by hand (torque off), and the LeRobot
+import/export, on a profile's serial buses.
+
+The person is talked to through two callables the caller hands over, so the CLI, a test or a GUI can drive it:
+``say(message)`` shows a prompt, ``next_line(timeout)`` returns the next line the person typed (``""`` at end of
+input) or None when none came within ``timeout`` seconds.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from drivers import Bus
+from drivers.calibration import JointCalibration, capture_range, centre_seam
+
+from .calibration import read_calibration, read_lerobot_json, write_calibration, write_lerobot_json
+from .errors import RobotError
+from .profile import Profile
+from .serial_group import HOMING_SIGN, SerialGroup, default_calibration
+
+Say = Callable[[str], None]
+NextLine = Callable[[float], "str | None"]
+
+
+def serial_buses(profile: Profile, bus_name: str | None = None, protocols=tuple(HOMING_SIGN) + ("dynamixel1",
+                                                                                               "feetech-scs")):
+    """(spec, [actuators]) per serial bus of the profile that calibration works on."""
+    out = []
+    for name, spec in profile.buses.items():
+        if (bus_name and name != bus_name) or spec.protocol not in protocols:
+            continue
+        acts = [a for a in profile.actuators if a.bus == name]
+        if acts:
+            out.append((spec, acts))
+    if not out:
+        raise RobotError(f"profile {profile.name!r} has no serial bus{f' named {bus_name!r}' if bus_name else ''} "
+                         "with actuators to calibrate", profile.path)
+    return out
+
+
+def zero_homing(bus: Bus, acts) -> None:
+    """Homing_Offset 0 (torque off) so capture sees the encoders' own readings."""
+    if HOMING_SIGN.get(bus.protocol) is None:
+        return
+    ids = [a.id for a in acts]
+    bus.torque(ids, False)
+    have = bus.sync_read(ids, "Homing_Offset")
+    for a, h in zip(acts, have):
+        if h:
+            bus.write(a.id, "Homing_Offset", 0)
+
+
+def _wait_sampling(group: SerialGroup, next_line: NextLine, rate: float, samples: list, show=None) -> str:
+    """Sample positions until a line arrives; one more sample after it (the pose the person confirmed)."""
+    period = 1.0 / rate
+    last_show = 0.0
+    while True:
+        line = next_line(period)
+        samples.append(group.read_ticks())
+        if line is not None:
+            return line
+        if show and time.monotonic() - last_show > 0.5:
+            last_show = time.monotonic()
+            show(samples)
+
+
+def capture(group: SerialGroup, acts, old: dict, say: Say, next_line: NextLine,
+            rate: float) -> dict[str, JointCalibration]:
+    """Zero, direction and range of every actuator of ``group``, prompted step by step."""
+    names = group.names
+    n = len(names)
+    proto = group.bus.protocol
+    defaults = [default_calibration(proto, a.model) for a in acts]
+    if group.bus.family.name == "x":  # extended position mode (4) counts turns: its readings never wrap
+        modes = group.bus.sync_read(group.ids, "Operating_Mode")
+        defaults = [replace(d, wraps_at=0) if m == 4 else d for d, m in zip(defaults, modes)]
+    wraps = np.array([d.wraps_at for d in defaults])
+
+    say(f"[1/3] zero: put every joint of {', '.join(names)} at its zero pose (0 rad in the profile), "
+        "then press Enter")
+    s = []
+    _wait_sampling(group, next_line, rate, s)
+    zero = s[-1].astype(np.int64)
+
+    say("[2/3] direction: move each joint a little toward its upper limit (positive angle), then press Enter")
+    s = []
+    _wait_sampling(group, next_line, rate, s)
+    moved = s[-1].astype(np.int64) - zero
+    half = np.maximum(wraps, 1) // 2
+    moved = np.where(wraps > 0, (moved + half) % np.maximum(wraps, 1) - half, moved)
+    direction = np.where(moved > 0, 1, -1)
+    kept = np.abs(moved) < 20  # too little motion to tell: keep what the profile had
+    for k in np.nonzero(kept)[0]:
+        direction[k] = old[names[k]].direction if names[k] in old else 1
+        say(f"      {names[k]} barely moved ({moved[k]:+d} ticks); keeping direction {direction[k]:+d}")
+
+    say("[3/3] range: move each joint through its whole travel; press Enter at any pose to sample it, "
+        "type done and Enter when finished")
+    samples = [zero, s[-1]]
+
+    def show(smp):
+        lo, hi = capture_range(np.array(smp), wraps)
+        span = np.where(wraps > 0, (hi - lo) % np.maximum(wraps, 1), hi - lo)
+        say("      " + "  ".join(f"{names[k]} {span[k]}" for k in range(n)) + "  (ticks of travel so far)")
+
+    while True:
+        line = _wait_sampling(group, next_line, rate, samples, show)
+        show(samples)
+        if line == "" or line.strip().lower() in ("done", "d", "q"):
+            break
+    lo, hi = capture_range(np.array(samples), wraps)
+    out = {}
+    sign = HOMING_SIGN.get(proto)
+    for k, a in enumerate(acts):
+        d = defaults[k]
+        c = JointCalibration(zero=int(zero[k]), direction=int(direction[k]), range_min=int(lo[k]), range_max=int(hi[k]),
+                             homing_offset=0, ticks_per_rev=d.ticks_per_rev, wraps_at=d.wraps_at)
+        out[a.name] = centre_seam(c, sign) if sign is not None else c
+    return out
+
+
+def summary(profile: Profile, cals: dict) -> list[str]:
+    """A table of the captured calibration beside the profile's limits, one line an actuator."""
+    rows = ["actuator            zero  dir  range (ticks)   travel (rad)        profile limits (rad)"]
+    for a in profile.actuators:
+        c = cals.get(a.name)
+        if c is None:
+            continue
+        lo, hi = c.angles()
+        warn = "  <- profile limits exceed the travel" if a.lower < lo - 1e-3 or a.upper > hi + 1e-3 else ""
+        rows.append(f"{a.name:<18} {c.zero:5d}  {c.direction:+d}  {c.range_min:5d}..{c.range_max:<5d}  "
+                    f"{lo:+.3f}..{hi:+.3f}     {a.lower:+.3f}..{a.upper:+.3f}{warn}")
+    return rows
+
+
+def export_lerobot(profile: Profile, out: Path) -> int:
+    """Write the profile's calibration as LeRobot JSON; returns how many actuators it held."""
+    cals = read_calibration(profile)
+    names = [a.name for a in profile.actuators if a.name in cals]
+    if not names:
+        raise RobotError("has no [calibration.*] tables to export", profile.path)
+    write_lerobot_json(out, {n: cals[n] for n in names}, {a.name: a.id for a in profile.actuators})
+    return len(names)
+
+
+def import_lerobot(profile: Profile, source: Path) -> int:
+    """Take the calibration from LeRobot's JSON into the profile; returns how many actuators it set."""
+    cals, ids = read_lerobot_json(source)
+    by_id = {a.id: a.name for a in profile.actuators}
+    mapped = {}
+    for name, c in cals.items():
+        target = name if any(a.name == name for a in profile.actuators) else by_id.get(ids[name])
+        if target is None:
+            raise RobotError(f"{source}: motor {name!r} (ID {ids[name]}) matches no actuator of "
+                             f"{profile.path} by name or ID")
+        mapped[target] = c
+    write_calibration(profile.path, mapped)
+    return len(mapped)

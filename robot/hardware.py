@@ -1,0 +1,133 @@
+"""A profile's hardware: every bus it names, opened, with one actuator group per bus, calibrated from the profile.
+
+:class:`Hardware` is itself an :class:`~robot.actuator.ActuatorGroup` over all of the profile's actuators, in
+profile order: ``read()``/``write()`` take (A,) angles in radians and each bus's group checks its share against the
+limits. Leaving it leaves every motor in the profile's safe state. The kind of group a bus gets comes from its
+protocol (:data:`GROUP_KINDS`); a profile may mix kinds.
+"""
+from __future__ import annotations
+
+import time
+from contextlib import ExitStack
+from typing import Callable
+
+import numpy as np
+
+from drivers import open_bus
+
+from .actuator import ActuatorGroup, ActuatorState
+from .calibration import read_calibration
+from .errors import RobotError
+from .limits import Limits
+from .profile import BusSpec, Profile
+from .serial_group import Joint, SerialGroup
+
+
+def serial_group(spec: BusSpec, actuators, cals: dict, safe_state: str, clock) -> SerialGroup:
+    bus = open_bus(spec.port, spec.protocol, spec.baud)
+    joints = [Joint(a.name, a.id, a.lower, a.upper, a.max_velocity, cals.get(a.name), a.model) for a in actuators]
+    try:
+        return SerialGroup(bus, joints, safe_state, clock=clock)
+    except BaseException:
+        bus.close()
+        raise
+
+
+#: protocol -> the function that builds its actuator group: (bus spec, actuators, calibrations, safe state, clock)
+GROUP_KINDS: dict[str, Callable[..., ActuatorGroup]] = {
+    "dynamixel2": serial_group, "dynamixel1": serial_group, "feetech-sts": serial_group, "feetech-scs": serial_group,
+}
+
+
+class Hardware(ActuatorGroup):
+    """Every actuator of a profile, in profile order, across its buses."""
+
+    def __init__(self, profile: Profile, calibrated: bool = True, clock: Callable[[], float] = time.monotonic):
+        self.profile = profile
+        self.safe_state = profile.safe_state
+        self.torque_on = False
+        cals = read_calibration(profile) if calibrated else {}
+        self._stack = ExitStack()
+        self.groups: list[tuple[ActuatorGroup, np.ndarray]] = []
+        self.notes: list[str] = []       # the buses' advice about their ports (a slow USB latency timer)
+        self.names = [a.name for a in profile.actuators]
+        try:
+            for bname, spec in profile.buses.items():
+                acts = [a for a in profile.actuators if a.bus == bname]
+                if not acts:
+                    continue
+                build = GROUP_KINDS.get(spec.protocol)
+                if build is None:
+                    raise RobotError(f"bus {bname!r}: no actuator group speaks {spec.protocol!r} "
+                                     f"(known: {', '.join(GROUP_KINDS)})", profile.path)
+                group = self._stack.enter_context(build(spec, acts, cals, profile.safe_state, clock))
+                self.notes += group.notes
+                self.groups.append((group, np.array([self.names.index(a.name) for a in acts])))
+        except BaseException:
+            self._stack.close()
+            raise
+        self.limits = Limits(self.names, self._gather("lower"), self._gather("upper"),
+                             self._gather("max_velocity"), clock=clock)
+
+    def _gather(self, attr: str) -> np.ndarray:
+        out = np.zeros(len(self.names))
+        for g, idx in self.groups:
+            out[idx] = getattr(g, attr)
+        return out
+
+    def check(self) -> list[dict]:
+        return [row for g, _ in self.groups for row in g.check()]
+
+    def read(self) -> np.ndarray:
+        out = np.zeros(len(self.names))
+        for g, idx in self.groups:
+            out[idx] = g.read()
+        return out
+
+    def read_state(self) -> ActuatorState:
+        n = len(self.names)
+        out = ActuatorState.unknown(n, t=self.limits.clock())
+        for g, idx in self.groups:
+            s = g.read_state()
+            for key in ("position", "velocity", "effort", "temperature", "voltage", "error"):
+                getattr(out, key)[idx] = getattr(s, key)
+            out.faults.update(s.faults)
+        return out
+
+    def faults(self) -> dict[str, str]:
+        return {k: v for g, _ in self.groups for k, v in g.faults().items()}
+
+    def enable(self) -> None:
+        for g, _ in self.groups:
+            g.enable()
+        self.torque_on = True
+
+    def disable(self) -> None:
+        for g, _ in self.groups:
+            g.disable()
+        self.torque_on = False
+
+    def write(self, goal, *, clamp: bool = False, now: float | None = None) -> np.ndarray:
+        """Send (A,) goals; each bus's group checks (or with ``clamp`` holds) them inside limits and slew limit."""
+        goal = np.asarray(goal, float).reshape(len(self.names))
+        now = self.limits.clock() if now is None else now
+        sent = np.zeros_like(goal)
+        for g, idx in self.groups:
+            sent[idx] = g.write(goal[idx], clamp=clamp, now=now)
+        return sent
+
+    def send(self, goal: np.ndarray) -> None:   # write() hands each group its share; nothing is sent from here
+        raise NotImplementedError
+
+    def safe(self) -> None:
+        errors = []
+        for g, _ in self.groups:
+            try:
+                g.safe()
+            except Exception as e:   # one bus failing must not keep the others from their safe state
+                errors.append(e)
+        if errors:
+            raise errors[0]
+
+    def close(self) -> None:
+        self._stack.close()

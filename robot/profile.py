@@ -1,0 +1,295 @@
+"""Robot and puppet profiles (TOML): the body, the buses, and which actuator drives which joint about which axis.
+
+A profile is the one file a user edits for their robot::
+
+    [robot]
+    name = "sim-humanoid"
+    kind = "humanoid"            # humanoid | puppet
+    safe_state = "torque_off"    # what every exit path leaves the motors in: torque_off | hold
+    rate_hz = 100
+
+    [body]
+    loa = 1                      # a built-in H-Anim humanoid ...
+    height = 0.45                # ... scaled to this height (m); or: skeleton = "body.x3d" (relative path)
+    mass = 2.0                   # kg
+
+    [buses.main]
+    port = "sim://dynamixel2"    # device path, pty path or simulated-bus URL
+    protocol = "dynamixel2"      # dynamixel2 | dynamixel1 | feetech-sts | feetech-scs | mit-can | canopen
+    baud = 1000000
+
+    [actuators.l_knee]
+    bus = "main"
+    id = 4
+    model = "xl430-w250"
+    joint = "l_knee"             # H-Anim joint (1.x aliases accepted)
+    axis = "x"                   # joint-local rotation axis this servo turns: x y z, or -x -y -z
+    lower = 0.0                  # joint angle limits, rad
+    upper = 2.2
+    max_velocity = 3.0           # slew limit, rad/s
+
+Several actuators on one joint make a spherical (or universal) joint whose rotation is the product of the
+single-axis rotations in the order the actuators are listed (e.g. hip yaw, roll, pitch = y, z, x).
+Sections this loader does not know (``[calibration]``, ``[walk]``, ...) are kept in :attr:`Profile.raw` for the
+packages that own them; :mod:`robot.calibration` reads and writes ``[calibration]`` through the same parse
+(tomlkit, so a write-back keeps every comment). Every number is checked here, before anything is opened or sent:
+finite, in range, of the right type.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import tomlkit
+from tomlkit.exceptions import ParseError
+
+from rig import RigError, Skeleton, humanoid
+
+from .actuator import SAFE_STATES
+from .errors import RobotError
+
+AXES = {"x": (0, 1.0), "y": (1, 1.0), "z": (2, 1.0), "-x": (0, -1.0), "-y": (1, -1.0), "-z": (2, -1.0)}
+KINDS = ("humanoid", "puppet")
+MAX_RATE_HZ = 2000.0        # no serial or CAN bus here closes a read + write cycle faster
+MAX_VELOCITY = 100.0        # rad/s; faster than any servo or quasi-direct drive this toolkit drives
+_BUS_KEYS = ("port", "protocol", "baud")
+_ACTUATOR_KEYS = ("bus", "id", "model", "joint", "axis", "lower", "upper", "max_velocity")
+
+
+@dataclass
+class BusSpec:
+    name: str
+    port: str
+    protocol: str
+    baud: int = 1_000_000
+    options: dict = field(default_factory=dict)
+
+
+@dataclass
+class Actuator:
+    name: str
+    bus: str
+    id: int
+    model: str
+    joint: str
+    axis: str
+    lower: float
+    upper: float
+    max_velocity: float
+    options: dict = field(default_factory=dict)   # keys the loader does not interpret (gains of a CAN drive, ...)
+
+    @property
+    def axis_index(self) -> int:
+        return AXES[self.axis][0]
+
+    @property
+    def axis_sign(self) -> float:
+        return AXES[self.axis][1]
+
+
+@dataclass
+class Profile:
+    path: Path | None
+    name: str
+    kind: str
+    safe_state: str
+    rate_hz: float
+    skeleton: Skeleton
+    mass: float
+    buses: dict[str, BusSpec]
+    actuators: list[Actuator]
+    raw: dict
+    text: str = ""
+    doc: tomlkit.TOMLDocument | None = None
+
+    def actuator(self, name: str) -> Actuator:
+        for a in self.actuators:
+            if a.name == name:
+                return a
+        raise RobotError(f"profile {self.name!r} has no actuator {name!r}", self.path)
+
+    def joint_actuators(self, joint: str) -> list[Actuator]:
+        """Actuators of one joint in their listed (rotation) order."""
+        j = self.skeleton.names[self.skeleton.index(joint)]
+        return [a for a in self.actuators if a.joint == j]
+
+    def section(self, name: str) -> dict:
+        """A table this loader does not interpret (empty if absent)."""
+        return self.raw.get(name, {})
+
+    def line_of(self, table: str, key: str | None = None) -> int | None:
+        """The line of ``[table]`` (dotted, e.g. ``calibration.elbow``), or of ``key`` inside it."""
+        return line_of(self.text, table, key)
+
+    def error(self, message: str, table: str | None = None, key: str | None = None) -> RobotError:
+        """A :class:`RobotError` naming this profile's file and the line of ``table``/``key``."""
+        return RobotError(message, self.path, self.line_of(table, key) if table else None)
+
+    @property
+    def limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """(A,) lower and upper joint-angle limits of the actuators, rad."""
+        return (np.array([a.lower for a in self.actuators]), np.array([a.upper for a in self.actuators]))
+
+
+def line_of(text: str, table: str, key: str | None = None) -> int | None:
+    """Line of the header ``[table]`` (dotted names, optionally quoted) in TOML ``text``, or of ``key = `` in it."""
+    parts = [r'"?' + re.escape(p) + r'"?' for p in table.split(".")]
+    m = re.search(r"^[ \t]*\[\s*" + r"\s*\.\s*".join(parts) + r"\s*\]", text, re.MULTILINE)
+    if not m:
+        return None
+    line = text.count("\n", 0, m.start()) + 1
+    if key:
+        k = re.compile(r"^[ \t]*" + re.escape(key) + r"\s*=", re.MULTILINE).search(text, m.end())
+        nxt = re.compile(r"^[ \t]*\[", re.MULTILINE).search(text, m.end())
+        if k and (not nxt or k.start() < nxt.start()):
+            line = text.count("\n", 0, k.start()) + 1
+    return line
+
+
+def read_text(path: Path, what: str = "profile file") -> str:
+    """A UTF-8 text file, or a RobotError that names it and says why not."""
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise RobotError(f"no such {what}", path) from None
+    except IsADirectoryError:
+        raise RobotError(f"is a directory, not a {what}", path) from None
+    except OSError as e:
+        raise RobotError(f"cannot read: {e.strerror}", path) from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise RobotError(f"not UTF-8 text (byte {data[e.start]:#04x}); save the {what} as UTF-8", path, line) \
+            from None
+
+
+class _Checker:
+    """Typed reads of a profile's values; each failure names the file, table and line."""
+
+    def __init__(self, path, text):
+        self.path, self.text = path, text
+
+    def fail(self, msg, table=None, key=None):
+        raise RobotError(msg, self.path, line_of(self.text, table, key) if table else None)
+
+    def number(self, t: dict, table: str, key: str, default=None, *, lo=-math.inf, hi=math.inf, lo_open=False,
+               integer=False):
+        if key not in t:
+            if default is None:
+                self.fail(f"[{table}] needs {key!r}", table)
+            return default
+        v = t[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            self.fail(f"{table}.{key} must be a number, got {v!r}", table, key)
+        if integer and v != int(v):
+            self.fail(f"{table}.{key} must be a whole number, got {v!r}", table, key)
+        if not math.isfinite(v):
+            self.fail(f"{table}.{key} must be a finite number, got {v!r}", table, key)
+        if (v <= lo if lo_open else v < lo) or v > hi:
+            rng = f"{'above' if lo_open else 'at least'} {lo:g}" + (f" and at most {hi:g}" if hi < math.inf else "")
+            self.fail(f"{table}.{key} = {v!r} is out of range: it must be {rng}", table, key)
+        return int(v) if integer else float(v)
+
+    def text_value(self, t: dict, table: str, key: str, default=None, choices=None) -> str:
+        if key not in t:
+            if default is None:
+                self.fail(f"[{table}] needs {key!r}", table)
+            return default
+        v = t[key]
+        if not isinstance(v, str):
+            self.fail(f"{table}.{key} must be a string, got {v!r}", table, key)
+        if choices and v not in choices:
+            self.fail(f"{table}.{key} must be one of {', '.join(choices)}, got {v!r}", table, key)
+        return v
+
+    def table(self, raw: dict, name: str) -> dict:
+        t = raw.get(name, {})
+        if not isinstance(t, dict):
+            self.fail(f"{name} must be a table ([{name}]), got {t!r}")
+        return t
+
+
+def parse_profile(text: str, path: Path | None = None) -> Profile:
+    """Check a profile's TOML text; every problem is a :class:`RobotError` naming the file and line."""
+    try:
+        doc = tomlkit.parse(text)
+    except ParseError as e:
+        raise RobotError(f"not valid TOML: {str(e).split(' at line')[0]}", path, e.line) from None
+    raw = doc.unwrap()
+    c = _Checker(path, text)
+    robot = c.table(raw, "robot")
+    name = str(robot.get("name", path.stem if path else "robot"))
+    kind = c.text_value(robot, "robot", "kind", "humanoid", KINDS)
+    safe = c.text_value(robot, "robot", "safe_state", "torque_off", SAFE_STATES)
+    rate = c.number(robot, "robot", "rate_hz", 100.0, lo=0.0, lo_open=True, hi=MAX_RATE_HZ)
+
+    body = c.table(raw, "body")
+    height = c.number(body, "body", "height", 0.0, lo=0.05, hi=5.0) if "height" in body else None
+    mass = c.number(body, "body", "mass", 0.0, lo=0.0, hi=1000.0)
+    if "skeleton" in body:
+        from rig.formats import read_skeleton  # a file format is a leaf module; import it only when asked
+
+        base = path.parent if path else Path(".")
+        try:
+            skel = read_skeleton(base / c.text_value(body, "body", "skeleton"))
+        except RigError as e:
+            c.fail(f"body.skeleton: {e}", "body", "skeleton")
+        if height is not None:
+            skel = skel.scaled(height)
+    else:
+        loa = c.number(body, "body", "loa", 1, lo=0, hi=2, integer=True)
+        try:
+            skel = humanoid(loa, height)
+        except RigError as e:
+            c.fail(e.message, "body", "loa")
+
+    buses = {}
+    for bname, b in c.table(raw, "buses").items():
+        table = f"buses.{bname}"
+        if not isinstance(b, dict):
+            c.fail(f"{table} must be a table", table)
+        port = c.text_value(b, table, "port")
+        protocol = c.text_value(b, table, "protocol")
+        baud = c.number(b, table, "baud", 1_000_000, lo=1200, hi=20_000_000, integer=True)
+        buses[bname] = BusSpec(bname, port, protocol, baud, {k: v for k, v in b.items() if k not in _BUS_KEYS})
+
+    actuators = []
+    seen_ids = {}
+    for aname, a in c.table(raw, "actuators").items():
+        table = f"actuators.{aname}"
+        if not isinstance(a, dict):
+            c.fail(f"{table} must be a table", table)
+        bus = c.text_value(a, table, "bus")
+        if bus not in buses:
+            c.fail(f"actuator {aname!r} is on bus {bus!r}, which is not in [buses]", table, "bus")
+        aid = c.number(a, table, "id", lo=0, hi=252, integer=True)
+        joint = c.text_value(a, table, "joint")
+        if joint not in skel:
+            c.fail(f"actuator {aname!r} drives unknown joint {joint!r}", table, "joint")
+        axis = c.text_value(a, table, "axis", choices=tuple(AXES))
+        key = (bus, aid)
+        if key in seen_ids:
+            c.fail(f"actuators {seen_ids[key]!r} and {aname!r} share id {aid} on bus {bus!r}", table, "id")
+        seen_ids[key] = aname
+        j = skel.index(joint)
+        ax = AXES[axis][0]
+        lower = c.number(a, table, "lower", float(skel.lower[j, ax]), lo=-4 * math.pi, hi=4 * math.pi)
+        upper = c.number(a, table, "upper", float(skel.upper[j, ax]), lo=-4 * math.pi, hi=4 * math.pi)
+        if lower > upper:
+            c.fail(f"actuator {aname!r}: lower limit {lower} is above upper limit {upper}", table, "lower")
+        mv = c.number(a, table, "max_velocity", 3.0, lo=0.0, lo_open=True, hi=MAX_VELOCITY)
+        model = c.text_value(a, table, "model", "")
+        actuators.append(Actuator(aname, bus, aid, model, skel.names[j], axis, lower, upper, mv,
+                                  {k: v for k, v in a.items() if k not in _ACTUATOR_KEYS}))
+    return Profile(path, name, kind, safe, rate, skel, mass, buses, actuators, raw, text, doc)
+
+
+def load_profile(path: str | os.PathLike) -> Profile:
+    """Read and check a profile file (UTF-8 TOML); every problem is a :class:`RobotError` naming file and line."""
+    path = Path(path)
+    return parse_profile(read_text(path), path)
