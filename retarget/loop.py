@@ -142,6 +142,20 @@ class Recorder:
 
 
 # --- the loop ----------------------------------------------------------------------------------------------------
+class SimulatedClock:
+    """A clock that moves only when the loop sleeps: runs a loop as fast as the work allows, with every tick on
+    schedule (for recordings written to a file, simulations and tests). ``Loop(..., clock=c, sleep=c.sleep)``."""
+
+    def __init__(self, t: float = 0.0):
+        self.t = t
+
+    def __call__(self) -> float:
+        return self.t
+
+    def sleep(self, dt: float) -> None:
+        self.t += max(dt, 0.0)
+
+
 @dataclass
 class Loop:
     source: Source

@@ -15,17 +15,14 @@ from pathlib import Path
 import numpy as np
 import typer
 
-from rig.bvh import write_bvh
-from robot.profile import load_profile
-from robot.actuation import actuator_clip
+from retarget.drive import walk_with_puppet_arm
 from retarget.gait.checks import walk_summary
 from retarget.gait.plots import plot_walk
 from retarget.gait.robot import RobotGait
-from robot.hardware import Hardware
-from retarget.loop import ActuatorSource, ActuatorStage, Frame, Loop, MotorSink, RetargetStage
-from retarget.retarget import Retargeter
+from rig.bvh import write_bvh
+from robot.profile import load_profile
 
-from .puppet import PROFILES, SimHand, _progress
+from .puppet import PROFILES, progress
 
 
 def register(app: typer.Typer) -> None:
@@ -58,45 +55,13 @@ def demo(out: Path = typer.Option(Path("out"), "--out", help="Folder for the fil
     for note in rw.notes:
         say(f"    note: {note}")
 
-    arm_joints = {a.joint for a in pup.actuators}
-    from_puppet = np.array([a.joint in arm_joints for a in hum.actuators])
-    walk_angles = rw.angles
-    period = 1.0 / hum.rate_hz
-
-    with Hardware(pup) as puppet, Hardware(hum) as robot:
-        found = puppet.check() + robot.check()
-        say(f"3/5 buses: {len(found)} servos answered ({hum.buses['body'].port} via dynamixel_sdk, "
-            f"{pup.buses['arm'].port} via scservo_sdk)")
-        puppet.disable()
-        robot.enable()
-        _settle(robot, np.where(from_puppet, 0.0, walk_angles[0]), hum.rate_hz)
-        hand = SimHand(pup)
-        read_puppet = ActuatorSource(puppet.read, pup)
-        to_robot = [RetargetStage(Retargeter(pup.skeleton, hum.skeleton)), ActuatorStage(hum)]
-        present = []
-
-        def source(t: float) -> Frame:
-            hand(t)
-            frame = read_puppet(t)
-            for stage in to_robot:
-                frame = stage(frame)
-            k = min(int(round(t / period)), len(walk_angles) - 1)
-            return Frame(t, None, np.where(from_puppet, frame.angles, walk_angles[k]))
-
-        sink = MotorSink(robot.write)
-        say(f"4/5 driving: legs from the gait, left arm from the puppet, {hum.rate_hz:g} Hz for {duration:g} s")
-        stats = Loop(source, [], [sink, lambda f: present.append((f.t, robot.read()))], rate_hz=hum.rate_hz).run(
-            duration, progress=_progress if (sys.stderr.isatty() and not as_json) else None)
-    sent = np.array(sink.sent)
-    times = np.array([t for t, _ in present])
-    readings = np.array([a for _, a in present])
-    track = np.abs(readings[1:] - sent[:-1])  # each reading against the goal sent one tick before
-    # what the servos did, on an even time grid (a late tick drops a sample), carried by the gait's pelvis path
-    grid = np.arange(0.0, times[-1] + 1e-9, period)
-    even = np.stack([np.interp(grid, times, readings[:, k]) for k in range(readings.shape[1])], axis=1)
-    servo_clip = actuator_clip(hum, even, hum.rate_hz, rw.clip.sample(grid).root_position)
+    walked = walk_with_puppet_arm(hum, pup, rw.angles, rw.clip, duration=duration, say=say,
+                                  progress=progress if (sys.stderr.isatty() and not as_json) else None)
+    run, servo_clip = walked.run, walked.servo_clip
     write_bvh(servo_clip, out / "demo_servos.bvh")
-    summary = {"gait": gsum, "loop": stats.as_dict(), "clamped_fraction": round(sink.clamped_fraction, 4),
+    track = run.tracking_error()
+    stats = run.stats
+    summary = {"gait": gsum, "loop": stats.as_dict(), "clamped_fraction": round(run.clamped_fraction, 4),
                "tracking_error_rad": {"median": round(float(np.median(track)), 4),
                                       "p99": round(float(np.percentile(track, 99)), 4)},
                "safe_state": hum.safe_state, "files": [str(out / "gait.png"), str(out / "walk_generated.bvh"),
@@ -119,13 +84,3 @@ def demo(out: Path = typer.Option(Path("out"), "--out", help="Folder for the fil
     else:
         say("wrote " + ", ".join(summary["files"]))
 
-
-def _settle(robot: Hardware, pose: np.ndarray, rate_hz: float, seconds: float = 1.5) -> None:
-    """Walk the servos to the first pose at the slew limit, so the loop starts from where the gait starts."""
-    import time
-
-    goal = np.clip(pose, robot.lower, robot.upper)
-    for _ in range(int(seconds * rate_hz)):
-        time.sleep(1.0 / rate_hz)
-        if np.allclose(robot.write(goal, clamp=True), goal, atol=1e-4):
-            return

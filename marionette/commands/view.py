@@ -207,9 +207,10 @@ def preview_command(
     run_window(body, skeleton, source=box, size=wh, method=method)
 
 
-def _live_loop(skeleton, sinks, rate_hz: float):
-    """The realtime loop of retarget, with the generated motion of viewer.live as its source."""
-    from retarget.loop import Frame, Loop
+def _live_loop(skeleton, sinks, rate_hz: float, simulated: bool = False):
+    """The realtime loop of retarget, with the generated motion of viewer.live as its source; ``simulated`` runs
+    it on a simulated clock (a recording written to a file has every tick, however slow the rendering)."""
+    from retarget.loop import Frame, Loop, SimulatedClock
     from rig import Pose
     from viewer.live import demo_pose
 
@@ -217,6 +218,9 @@ def _live_loop(skeleton, sinks, rate_hz: float):
         rot, root = demo_pose(skeleton, t)
         return Frame(t, Pose(skeleton, rot, root))
 
+    if simulated:
+        clock = SimulatedClock()
+        return Loop(source, sinks=sinks, rate_hz=rate_hz, clock=clock, sleep=clock.sleep)
     return Loop(source, sinks=sinks, rate_hz=rate_hz)
 
 
@@ -240,7 +244,7 @@ def _write_instead(body, skeleton, clip, out, wh, method, seconds):
                 shots.append(r.render(*scene.frame(box(), wh[0] / wh[1])))
 
             rate = 30.0
-            stats = _live_loop(skeleton, [show], rate_hz=rate).run(seconds)
+            stats = _live_loop(skeleton, [show], rate_hz=rate, simulated=True).run(seconds)
             with FrameWriter(out, rate, len(shots)) as w:
                 for img in shots:
                     w.write(img)

@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from rig import humanoid
+from robot.actuation import joint_to_actuator_angles
 from robot.profile import Profile
 
-from robot.actuation import joint_to_actuator_angles
 from ..errors import RetargetError
 from .balance import zmp_margin
 from .determinants import Determinants

@@ -10,7 +10,8 @@ def test_puppet_arm_drives_the_humanoid_arm_and_leaves_torque_off(cli, tmp_path)
     assert r.code == 0, r.err
     out = r.json()
     assert out["driven_actuators"] == 3  # the humanoid's shoulder pitch, shoulder roll and elbow
-    assert out["ticks"] > 50 and out["safe_state"] == "torque_off"
+    # every one of the second's 100 ticks either ran or was counted late (a loaded machine runs fewer, never none)
+    assert out["ticks"] >= 2 and out["ticks"] + out["overruns"] >= 100 and out["safe_state"] == "torque_off"
     clip = read_bvh(tmp_path / "cap.bvh")
     s = clip.skeleton
     elbow = clip.positions()[:, s.index("l_elbow")]

@@ -75,7 +75,8 @@ def test_preview_without_a_display_says_so_and_writes_a_file(tmp_path, walk_bvh,
     err = capsys.readouterr().err
     assert "no display" in err and "live loop:" in err          # frames came through retarget's realtime loop
     ticks = int(err.split("live loop: ")[1].split()[0])
-    assert iio.imread(out).shape[0] == ticks >= 2              # one picture per tick that ran
+    # written to a file, the loop runs on a simulated clock: every tick of 0.3 s at 30 Hz, one picture each
+    assert iio.imread(out).shape[0] == ticks == 9
     assert main(["preview", str(walk_bvh), "--out", str(out), "--size", "64x48"]) == 0
     assert iio.imread(out).shape[0] == 6
     assert main(["preview"]) == 2

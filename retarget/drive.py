@@ -1,0 +1,189 @@
+"""The pipelines the command line runs: a source of motion -> a robot's actuators, through the realtime loop.
+
+Sources give (A,) actuator angles of the driven robot for a loop time: a puppet's encoders retargeted
+(:class:`PuppetSource`), precomputed angles such as a generated walk (:class:`AnglesSource`), or one source over
+another for some actuators (:class:`Overlay`). :func:`drive` runs one onto an
+:class:`~robot.actuator.ActuatorGroup`: it walks the actuators from where they are to the source's first pose at
+their slew limit, then every goal passes the group's limits (clamped, and counted), and the present pose is read
+back each tick. :func:`puppet_to_robot` and :func:`walk_with_puppet_arm` are the two jobs built from these.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Iterable
+
+import numpy as np
+
+from rig.bvh import write_bvh
+from rig.clip import Clip
+from robot.actuation import actuator_clip
+from robot.actuator import ActuatorGroup
+from robot.hardware import Hardware
+from robot.profile import Profile
+from robot.sim_hand import SimHand
+
+from .loop import ActuatorSource, ActuatorStage, Frame, Loop, LoopStats, MotorSink, Recorder, RetargetStage, Source
+from .retarget import Retargeter
+
+Say = Callable[[str], None]
+
+
+# --- sources -----------------------------------------------------------------------------------------------------
+class PuppetSource:
+    """A puppet's encoders (torque off) as the driven robot's actuator angles: read, pose, retarget, map.
+
+    ``hand(t)``, when given, moves a simulated puppet before each read (a simulated person, :class:`SimHand`)."""
+
+    def __init__(self, read: Callable[[], np.ndarray], puppet: Profile, robot: Profile,
+                 hand: Callable[[float], None] | None = None):
+        self.hand = hand
+        self.read = ActuatorSource(read, puppet)
+        self.stages = [RetargetStage(Retargeter(puppet.skeleton, robot.skeleton)), ActuatorStage(robot)]
+
+    def __call__(self, t: float) -> Frame:
+        if self.hand is not None:
+            self.hand(t)
+        frame = self.read(t)
+        for stage in self.stages:
+            frame = stage(frame)
+        return frame
+
+
+@dataclass
+class AnglesSource:
+    """Precomputed (F, A) actuator angles at ``rate`` Hz (a generated walk); holds the last frame at the end."""
+
+    angles: np.ndarray
+    rate: float
+
+    def __call__(self, t: float) -> Frame:
+        k = min(max(int(round(t * self.rate)), 0), len(self.angles) - 1)
+        return Frame(t, None, self.angles[k])
+
+
+@dataclass
+class Overlay:
+    """``top``'s angles for the actuators in ``mask``, ``base``'s for the rest."""
+
+    base: Source
+    top: Source
+    mask: np.ndarray
+
+    def __call__(self, t: float) -> Frame:
+        b, o = self.base(t), self.top(t)
+        return Frame(t, o.pose, np.where(self.mask, o.angles, b.angles))
+
+
+# --- running -----------------------------------------------------------------------------------------------------
+@dataclass
+class DriveRun:
+    """What a drive did: the loop's statistics, the goals asked and sent, and the pose read back each tick."""
+
+    stats: LoopStats
+    asked: np.ndarray           # (T, A) rad, what the source asked
+    sent: np.ndarray            # (T, A) rad, what went out (inside the limits)
+    times: np.ndarray           # (T,) s, loop time of each read-back
+    present: np.ndarray         # (T, A) rad, read back after each tick's goal
+    clamped_fraction: float     # share of ticks with any goal clamped
+
+    def tracking_error(self) -> np.ndarray:
+        """|reading - the goal sent one tick before|, (T-1, A) rad."""
+        return np.abs(self.present[1:] - self.sent[:-1])
+
+    def even(self, rate: float) -> np.ndarray:
+        """The read-back pose on an even time grid at ``rate`` (a late tick drops a sample), (F, A) rad."""
+        grid = np.arange(0.0, self.times[-1] + 1e-9, 1.0 / rate)
+        return np.stack([np.interp(grid, self.times, self.present[:, k]) for k in range(self.present.shape[1])],
+                        axis=1)
+
+
+def ramp_to(robot: ActuatorGroup, pose, rate_hz: float, seconds: float = 1.5,
+            sleep: Callable[[float], None] = time.sleep) -> bool:
+    """Walk the actuators to ``pose`` (clipped into their limits) at the slew limit, so a run starts from where its
+    source starts instead of jumping; True once there, False if ``seconds`` ran out first."""
+    goal = np.clip(np.asarray(pose, float), robot.lower, robot.upper)
+    for _ in range(int(seconds * rate_hz)):
+        sleep(1.0 / rate_hz)
+        if np.allclose(robot.write(goal, clamp=True), goal, atol=1e-4):
+            return True
+    return False
+
+
+def drive(robot: ActuatorGroup, source: Source, *, rate_hz: float, duration: float, sinks: Iterable = (),
+          progress: Callable[[float], None] | None = None, ramp: bool = True) -> DriveRun:
+    """Run ``source`` onto ``robot`` (already checked and enabled) for ``duration`` s at ``rate_hz``."""
+    if ramp:
+        ramp_to(robot, source(0.0).angles, rate_hz)
+    motors = MotorSink(robot.write)
+    present: list = []
+    stats = Loop(source, [], [motors, *sinks, lambda f: present.append((f.t, robot.read()))],
+                 rate_hz=rate_hz).run(duration, progress=progress)
+    return DriveRun(stats, np.array(motors.asked), np.array(motors.sent), np.array([t for t, _ in present]),
+                    np.array([a for _, a in present]), motors.clamped_fraction)
+
+
+def _notes(say: Say | None, *groups: ActuatorGroup) -> None:
+    if say is not None:
+        for g in groups:
+            for note in g.notes:
+                say(f"note: {note}")
+
+
+# --- the jobs ----------------------------------------------------------------------------------------------------
+def puppet_to_robot(puppet: Profile, robot: Profile, *, duration: float, rate_hz: float | None = None,
+                    record: Path | None = None, progress=None, say: Say | None = None) -> dict:
+    """Capture a puppet arm (torque off) and drive the robot with it; returns the run summary."""
+    hz = rate_hz or robot.rate_hz
+    with Hardware(puppet) as arm, Hardware(robot) as body:
+        _notes(say, arm, body)
+        arm.check()
+        body.check()
+        arm.disable()  # a puppet is moved by hand
+        body.enable()
+        rec = Recorder(hz)
+        source = PuppetSource(arm.read, puppet, robot, SimHand(puppet))
+        run = drive(body, source, rate_hz=hz, duration=duration, sinks=[rec], ramp=False)
+        final = body.read()
+    if record is not None:
+        write_bvh(rec.clip(), record)
+    asked = run.asked
+    return {"puppet": puppet.name, "robot": robot.name, **run.stats.as_dict(),
+            "clamped_fraction": round(run.clamped_fraction, 4),
+            "tracking_error_rad": round(float(np.abs(final - run.sent[-1]).max()), 4),
+            "driven_actuators": int(np.sum(np.ptp(asked, axis=0) > 1e-6)) if len(asked) else 0,
+            "recorded": str(record) if record else None, "safe_state": robot.safe_state}
+
+
+@dataclass
+class PuppetWalk:
+    """The demo's run: the robot walks a generated gait while a puppet arm drives its arm."""
+
+    run: DriveRun
+    servo_clip: Clip             # what the servos did, read back, carried by the gait's pelvis path
+    found: list = field(default_factory=list)
+
+
+def walk_with_puppet_arm(robot: Profile, puppet: Profile, walk_angles: np.ndarray, walk_clip: Clip, *,
+                         duration: float, progress=None, say: Say | None = None) -> PuppetWalk:
+    """Legs (and everything the puppet does not reach) from a walk, the puppet's joints from the puppet."""
+    arm_joints = {a.joint for a in puppet.actuators}
+    from_puppet = np.array([a.joint in arm_joints for a in robot.actuators])
+    with Hardware(puppet) as arm, Hardware(robot) as body:
+        _notes(say, arm, body)
+        found = arm.check() + body.check()
+        if say is not None:
+            ports = ", ".join(f"{s.port} ({s.protocol})" for p in (robot, puppet) for s in p.buses.values())
+            say(f"3/5 buses: {len(found)} servos answered on {ports}")
+        arm.disable()
+        body.enable()
+        walk = AnglesSource(walk_angles, robot.rate_hz)
+        source = Overlay(walk, PuppetSource(arm.read, puppet, robot, SimHand(puppet)), from_puppet)
+        ramp_to(body, np.where(from_puppet, 0.0, walk_angles[0]), robot.rate_hz)
+        if say is not None:
+            say(f"4/5 driving: legs from the gait, arm from the puppet, {robot.rate_hz:g} Hz for {duration:g} s")
+        run = drive(body, source, rate_hz=robot.rate_hz, duration=duration, progress=progress, ramp=False)
+    grid = np.arange(0.0, run.times[-1] + 1e-9, 1.0 / robot.rate_hz)
+    clip = actuator_clip(robot, run.even(robot.rate_hz), robot.rate_hz, walk_clip.sample(grid).root_position)
+    return PuppetWalk(run, clip, found)
