@@ -1,20 +1,5 @@
-"""Shared fixtures: one EGL context and one default skin per test session (building them is the slow part)."""
-import numpy as np
+"""The viewer's fixture: one EGL context per test session."""
 import pytest
-
-from rig import Clip, humanoid
-from rig.rotation import quat_from_euler
-from rig.skin_default import default_skin
-
-
-@pytest.fixture(scope="session")
-def skeleton():
-    return humanoid(1)
-
-
-@pytest.fixture(scope="session")
-def skin(skeleton):
-    return default_skin(skeleton)
 
 
 @pytest.fixture(scope="session")
@@ -23,23 +8,3 @@ def ctx():
     c = create_context()
     yield c
     c.release()
-
-
-def posed_clip(skeleton, frames=8, rate=30.0):
-    """A stepping, arm-swinging motion that moves forward along +Z: every limb joint bends."""
-    t = np.arange(frames) / rate
-    ph = 2 * np.pi * t / max(t[-1], 1e-9) if frames > 1 else np.zeros(1)
-    e = np.zeros((frames, len(skeleton), 3))
-    ix = skeleton.index
-    e[:, ix("l_hip"), 0] = -0.6 * np.sin(ph)
-    e[:, ix("r_hip"), 0] = 0.6 * np.sin(ph)
-    e[:, ix("l_knee"), 0] = 0.9 * np.maximum(0, np.sin(ph + 1))
-    e[:, ix("r_knee"), 0] = 0.9 * np.maximum(0, -np.sin(ph + 1))
-    e[:, ix("l_shoulder"), 0] = 0.5 * np.sin(ph)
-    e[:, ix("r_shoulder"), 2] = -0.9
-    e[:, ix("l_elbow"), 0] = -1.1
-    e[:, ix("r_elbow"), 0] = -0.6 - 0.5 * np.cos(ph)
-    e[:, ix("vl5"), 1] = 0.3 * np.sin(ph)
-    root = np.tile(skeleton.centers[0], (frames, 1))
-    root[:, 2] += 0.5 * t
-    return Clip(skeleton, quat_from_euler(e, "XYZ"), root, rate)

@@ -7,7 +7,7 @@ import pytest
 from marionette.cli import main
 from rig.bvh import write_bvh
 
-from .conftest import posed_clip
+from tests.bodies import posed_clip
 
 
 @pytest.fixture(scope="module")

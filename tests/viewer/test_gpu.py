@@ -9,7 +9,7 @@ from viewer.camera import project
 from viewer.renderer import BACKGROUND, Renderer
 from viewer.scene import ClipScene
 
-from .conftest import posed_clip
+from tests.bodies import posed_clip
 
 
 @pytest.fixture(scope="module")

@@ -10,7 +10,7 @@ from viewer.live import FrameBox, LiveFrame, demo_motion, frames
 from viewer.scene import LiveScene
 from viewer.window import Player, run_window
 
-from .conftest import posed_clip
+from tests.bodies import posed_clip
 
 
 def test_a_frame_box_hands_over_the_newest_frame_from_another_thread(skeleton):

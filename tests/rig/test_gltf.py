@@ -9,7 +9,7 @@ from rig.rotation import quat_from_euler
 from rig.skin_default import default_skin
 from rig.skinning import lbs
 
-from .conftest import posed_clip
+from tests.bodies import posed_clip
 
 MIXAMO = {v: k for k, v in BUILTIN["mixamo"].items()}
 

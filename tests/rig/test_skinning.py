@@ -6,7 +6,7 @@ from rig import Clip, RigError
 from rig.rotation import quat_from_axis_angle
 from rig.skinning import dqs, lbs, matrices_to_dual_quats, skin_vertices
 
-from .conftest import posed_clip
+from tests.bodies import posed_clip
 
 
 def test_rest_pose_leaves_the_mesh_in_place(skin, skeleton):
