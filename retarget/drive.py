@@ -3,13 +3,13 @@
 Sources give (A,) actuator angles of the driven robot for a loop time: a puppet's encoders retargeted
 (:class:`PuppetSource`), precomputed angles such as a generated walk (:class:`AnglesSource`), or one source over
 another for some actuators (:class:`Overlay`). :func:`drive` runs one onto an
-:class:`~robot.actuator.ActuatorGroup`: it walks the actuators from where they are to the source's first pose at
-their slew limit, then every goal passes the group's limits (clamped, and counted), and the present pose is read
-back each tick. :func:`puppet_to_robot` and :func:`walk_with_puppet_arm` are the two jobs built from these.
+:class:`~robot.actuator.ActuatorGroup` under a :class:`~robot.supervisor.Supervisor`: start gate, ramp-in from the
+present pose to the source's first one, every goal inside the limits (clamped, and counted), stale input held then
+stopped, faults handled by the profile's policy, the safe state confirmed at the end; the present pose is read back
+each tick. :func:`puppet_to_robot` and :func:`walk_with_puppet_arm` are the two jobs built from these.
 """
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
@@ -22,9 +22,11 @@ from robot.actuation import actuator_clip
 from robot.actuator import ActuatorGroup
 from robot.hardware import Hardware
 from robot.profile import Profile
+from robot.safety import SafetyPolicy
 from robot.sim_hand import SimHand
+from robot.supervisor import Supervisor
 
-from .loop import ActuatorSource, ActuatorStage, Frame, Loop, LoopStats, MotorSink, Recorder, RetargetStage, Source
+from .loop import ActuatorSource, ActuatorStage, Frame, Loop, LoopStats, Recorder, RetargetStage, Source
 from .retarget import Retargeter
 
 Say = Callable[[str], None]
@@ -79,49 +81,65 @@ class Overlay:
 # --- running -----------------------------------------------------------------------------------------------------
 @dataclass
 class DriveRun:
-    """What a drive did: the loop's statistics, the goals asked and sent, and the pose read back each tick."""
+    """What a drive did: the loop's statistics, the goals asked and sent, the pose read back each tick, and what
+    the supervisor decided."""
 
     stats: LoopStats
     asked: np.ndarray           # (T, A) rad, what the source asked
     sent: np.ndarray            # (T, A) rad, what went out (inside the limits)
     times: np.ndarray           # (T,) s, loop time of each read-back
-    present: np.ndarray         # (T, A) rad, read back after each tick's goal
+    present: np.ndarray         # (T, A) rad, read back after each tick's goal (NaN where the reply was lost)
     clamped_fraction: float     # share of ticks with any goal clamped
+    supervisor: dict = field(default_factory=dict)
 
     def tracking_error(self) -> np.ndarray:
-        """|reading - the goal sent one tick before|, (T-1, A) rad."""
-        return np.abs(self.present[1:] - self.sent[:-1])
+        """|reading - the goal sent one tick before|, (T-1, A) rad (lost readings left out)."""
+        e = np.abs(self.present[1:] - self.sent[:-1])
+        return e[np.all(np.isfinite(e), axis=1)]
 
     def even(self, rate: float) -> np.ndarray:
         """The read-back pose on an even time grid at ``rate`` (a late tick drops a sample), (F, A) rad."""
-        grid = np.arange(0.0, self.times[-1] + 1e-9, 1.0 / rate)
-        return np.stack([np.interp(grid, self.times, self.present[:, k]) for k in range(self.present.shape[1])],
-                        axis=1)
+        ok = np.all(np.isfinite(self.present), axis=1)
+        t, p = self.times[ok], self.present[ok]
+        grid = np.arange(0.0, t[-1] + 1e-9, 1.0 / rate)
+        return np.stack([np.interp(grid, t, p[:, k]) for k in range(p.shape[1])], axis=1)
 
 
-def ramp_to(robot: ActuatorGroup, pose, rate_hz: float, seconds: float = 1.5,
-            sleep: Callable[[float], None] = time.sleep) -> bool:
-    """Walk the actuators to ``pose`` (clipped into their limits) at the slew limit, so a run starts from where its
-    source starts instead of jumping; True once there, False if ``seconds`` ran out first."""
-    goal = np.clip(np.asarray(pose, float), robot.lower, robot.upper)
-    for _ in range(int(seconds * rate_hz)):
-        sleep(1.0 / rate_hz)
-        if np.allclose(robot.write(goal, clamp=True), goal, atol=1e-4):
-            return True
-    return False
+class SupervisedSink:
+    """The loop's sink onto the actuators: each frame's goal through the supervisor, and the pose read back."""
+
+    def __init__(self, supervisor: Supervisor):
+        self.supervisor = supervisor
+        self.asked, self.sent, self.present, self.times = [], [], [], []
+
+    def __call__(self, frame: Frame) -> None:
+        sent = self.supervisor.step(frame.angles, fresh=not frame.stale)
+        self.asked.append(np.asarray(frame.angles, float))
+        self.sent.append(sent)
+        self.times.append(frame.t)
+        self.present.append(self.supervisor.read_present())
+
+    @property
+    def clamped_fraction(self) -> float:
+        if not self.sent:
+            return 0.0
+        return float(np.mean(np.any(np.abs(np.array(self.sent) - np.array(self.asked)) > 1e-9, axis=1)))
 
 
 def drive(robot: ActuatorGroup, source: Source, *, rate_hz: float, duration: float, sinks: Iterable = (),
-          progress: Callable[[float], None] | None = None, ramp: bool = True) -> DriveRun:
-    """Run ``source`` onto ``robot`` (already checked and enabled) for ``duration`` s at ``rate_hz``."""
-    if ramp:
-        ramp_to(robot, source(0.0).angles, rate_hz)
-    motors = MotorSink(robot.write)
-    present: list = []
-    stats = Loop(source, [], [motors, *sinks, lambda f: present.append((f.t, robot.read()))],
-                 rate_hz=rate_hz).run(duration, progress=progress)
-    return DriveRun(stats, np.array(motors.asked), np.array(motors.sent), np.array([t for t, _ in present]),
-                    np.array([a for _, a in present]), motors.clamped_fraction)
+          progress: Callable[[float], None] | None = None, policy: SafetyPolicy = SafetyPolicy(),
+          say: Say | None = None) -> DriveRun:
+    """Run ``source`` onto ``robot`` for ``duration`` s at ``rate_hz`` under a supervisor (see the module's text);
+    the safe state is confirmed however the run ends."""
+    sup = Supervisor(robot, policy, say=say)
+    try:
+        sup.start(source(0.0).angles, rate_hz)
+        sink = SupervisedSink(sup)
+        stats = Loop(source, [], [sink, *sinks], rate_hz=rate_hz).run(duration, progress=progress)
+    finally:
+        sup.stop()
+    return DriveRun(stats, np.array(sink.asked), np.array(sink.sent), np.array(sink.times), np.array(sink.present),
+                    sink.clamped_fraction, sup.summary())
 
 
 def _notes(say: Say | None, *groups: ActuatorGroup) -> None:
@@ -139,21 +157,19 @@ def puppet_to_robot(puppet: Profile, robot: Profile, *, duration: float, rate_hz
     with Hardware(puppet) as arm, Hardware(robot) as body:
         _notes(say, arm, body)
         arm.check()
-        body.check()
         arm.disable()  # a puppet is moved by hand
-        body.enable()
         rec = Recorder(hz)
         source = PuppetSource(arm.read, puppet, robot, SimHand(puppet))
-        run = drive(body, source, rate_hz=hz, duration=duration, sinks=[rec], ramp=False)
-        final = body.read()
+        run = drive(body, source, rate_hz=hz, duration=duration, sinks=[rec], policy=robot.safety, progress=progress)
     if record is not None:
         write_bvh(rec.clip(), record)
-    asked = run.asked
+    final = run.present[np.all(np.isfinite(run.present), axis=1)][-1]
     return {"puppet": puppet.name, "robot": robot.name, **run.stats.as_dict(),
             "clamped_fraction": round(run.clamped_fraction, 4),
             "tracking_error_rad": round(float(np.abs(final - run.sent[-1]).max()), 4),
-            "driven_actuators": int(np.sum(np.ptp(asked, axis=0) > 1e-6)) if len(asked) else 0,
-            "recorded": str(record) if record else None, "safe_state": robot.safe_state}
+            "driven_actuators": int(np.sum(np.ptp(run.asked, axis=0) > 1e-6)) if len(run.asked) else 0,
+            "recorded": str(record) if record else None, "safe_state": robot.safe_state,
+            "safe_state_ok": run.supervisor["safe_state_ok"], "supervisor": run.supervisor["counts"]}
 
 
 @dataclass
@@ -177,13 +193,12 @@ def walk_with_puppet_arm(robot: Profile, puppet: Profile, walk_angles: np.ndarra
             ports = ", ".join(f"{s.port} ({s.protocol})" for p in (robot, puppet) for s in p.buses.values())
             say(f"3/5 buses: {len(found)} servos answered on {ports}")
         arm.disable()
-        body.enable()
         walk = AnglesSource(walk_angles, robot.rate_hz)
         source = Overlay(walk, PuppetSource(arm.read, puppet, robot, SimHand(puppet)), from_puppet)
-        ramp_to(body, np.where(from_puppet, 0.0, walk_angles[0]), robot.rate_hz)
         if say is not None:
-            say(f"4/5 driving: legs from the gait, arm from the puppet, {robot.rate_hz:g} Hz for {duration:g} s")
-        run = drive(body, source, rate_hz=robot.rate_hz, duration=duration, progress=progress, ramp=False)
+            say(f"4/5 driving: legs from the gait, arm from the puppet, {robot.rate_hz:g} Hz for {duration:g} s "
+                "(after a ramp-in from the present pose)")
+        run = drive(body, source, rate_hz=robot.rate_hz, duration=duration, progress=progress, policy=robot.safety)
     grid = np.arange(0.0, run.times[-1] + 1e-9, 1.0 / robot.rate_hz)
     clip = actuator_clip(robot, run.even(robot.rate_hz), robot.rate_hz, walk_clip.sample(grid).root_position)
     return PuppetWalk(run, clip, found)

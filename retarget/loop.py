@@ -14,6 +14,7 @@ from typing import Callable, Iterable, Protocol
 import numpy as np
 
 from rig.clip import Clip, Pose
+from robot.errors import LostReply
 from robot.profile import Profile
 
 from robot.actuation import actuator_to_joint_rotations, joint_to_actuator_angles
@@ -26,6 +27,7 @@ class Frame:
     t: float
     pose: Pose | None = None
     angles: np.ndarray | None = None
+    stale: bool = False     # the source had nothing new (a lost reply): its last frame again
 
 
 class Source(Protocol):
@@ -72,10 +74,18 @@ class ActuatorSource:
     read: Callable[[], np.ndarray]
     profile: Profile
 
+    last: Frame | None = None
+
     def __call__(self, t: float) -> Frame:
-        a = np.asarray(self.read(), float)
+        try:
+            a = np.asarray(self.read(), float)
+        except LostReply:   # a reply lost on the wire: the last reading again, marked stale (the supervisor holds)
+            if self.last is None:
+                raise
+            return Frame(t, self.last.pose, self.last.angles, stale=True)
         q = actuator_to_joint_rotations(self.profile, a[None])[0]
-        return Frame(t, Pose(self.profile.skeleton, q, self.profile.skeleton.centers[0].copy()), a)
+        self.last = Frame(t, Pose(self.profile.skeleton, q, self.profile.skeleton.centers[0].copy()), a)
+        return self.last
 
 
 # --- stages ------------------------------------------------------------------------------------------------------

@@ -13,14 +13,13 @@ group in the profile's safe state.
 """
 from __future__ import annotations
 
-import signal
-import threading
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from .limits import Limits
+from .signals import sheltered, terminate_as_interrupt
 
 SAFE_STATES = ("torque_off", "hold")
 
@@ -135,27 +134,50 @@ class ActuatorGroup(ABC):
         if self.safe_state == "torque_off":
             self.disable()
 
+    def torque_enabled(self) -> np.ndarray:
+        """(A,) 1.0 where an actuator reports torque on, 0.0 off, NaN where it did not answer."""
+        return np.full(len(self.names), np.nan)
+
+    def disable_each(self) -> None:
+        """Torque off one actuator at a time, going on past any that fails (the exit path's retry)."""
+        self.disable()
+
+    def safe_verified(self, retries: int = 3) -> list[str]:
+        """Apply the safe state and read it back, retrying; returns the actuators it could not confirm (empty when
+        every one is safe). With safe state ``hold`` the actuators stay on and nothing is checked."""
+        if self.safe_state != "torque_off":
+            return []
+        unconfirmed = list(self.names)
+        for attempt in range(max(1, retries)):
+            try:
+                self.disable() if attempt == 0 else self.disable_each()
+            except Exception:   # a bus error on the way out: read back what is known, then try one by one
+                pass
+            try:
+                on = self.torque_enabled()
+            except Exception:
+                on = np.full(len(self.names), np.nan)
+            unconfirmed = [n for n, v in zip(self.names, on) if not v == 0.0]
+            if not unconfirmed:
+                self.torque_on = False
+                return []
+        return unconfirmed
+
     def __enter__(self):
-        # `kill` (SIGTERM) would end the process without unwinding this block and leave torque on: turn it into
-        # the same path as Ctrl-C while the group is open (main thread only; a handler someone set is kept).
-        self._old_term = None
-        if threading.current_thread() is threading.main_thread() and \
-                signal.getsignal(signal.SIGTERM) in (signal.SIG_DFL, None):
-            self._old_term = signal.signal(signal.SIGTERM, _terminate)
+        self._signals = terminate_as_interrupt()
+        self._signals.__enter__()
         return self
 
     def __exit__(self, *exc):
-        try:
-            self.safe()
-        finally:
+        with sheltered():
             try:
-                self.close()
+                self.safe()
             finally:
-                if getattr(self, "_old_term", None) is not None:
-                    signal.signal(signal.SIGTERM, self._old_term)
-                    self._old_term = None
+                try:
+                    self.close()
+                finally:
+                    signals = getattr(self, "_signals", None)
+                    if signals is not None:
+                        self._signals = None
+                        signals.__exit__(None, None, None)
         return False
-
-
-def _terminate(signum, frame):
-    raise KeyboardInterrupt("terminated (SIGTERM)")

@@ -16,7 +16,8 @@ import tomlkit
 from drivers.calibration import CalibrationError, JointCalibration
 
 from .errors import RobotError
-from .profile import Profile, load_profile, read_text
+from .profile import Profile, load_profile
+from .tomlfile import read_text
 
 FIELDS = ("zero", "direction", "range_min", "range_max", "homing_offset", "ticks_per_rev", "wraps_at")
 

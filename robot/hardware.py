@@ -23,17 +23,17 @@ from .profile import BusSpec, Profile
 from .serial_group import Joint, SerialGroup
 
 
-def serial_group(spec: BusSpec, actuators, cals: dict, safe_state: str, clock) -> SerialGroup:
+def serial_group(spec: BusSpec, actuators, cals: dict, profile: Profile, clock) -> SerialGroup:
     bus = open_bus(spec.port, spec.protocol, spec.baud)
     joints = [Joint(a.name, a.id, a.lower, a.upper, a.max_velocity, cals.get(a.name), a.model) for a in actuators]
     try:
-        return SerialGroup(bus, joints, safe_state, clock=clock)
+        return SerialGroup(bus, joints, profile.safe_state, clock=clock, bus_watchdog=profile.safety.bus_watchdog)
     except BaseException:
         bus.close()
         raise
 
 
-#: protocol -> the function that builds its actuator group: (bus spec, actuators, calibrations, safe state, clock)
+#: protocol -> the function that builds its actuator group: (bus spec, actuators, calibrations, profile, clock)
 GROUP_KINDS: dict[str, Callable[..., ActuatorGroup]] = {
     "dynamixel2": serial_group, "dynamixel1": serial_group, "feetech-sts": serial_group, "feetech-scs": serial_group,
 }
@@ -60,7 +60,7 @@ class Hardware(ActuatorGroup):
                 if build is None:
                     raise RobotError(f"bus {bname!r}: no actuator group speaks {spec.protocol!r} "
                                      f"(known: {', '.join(GROUP_KINDS)})", profile.path)
-                group = self._stack.enter_context(build(spec, acts, cals, profile.safe_state, clock))
+                group = self._stack.enter_context(build(spec, acts, cals, profile, clock))
                 self.notes += group.notes
                 self.groups.append((group, np.array([self.names.index(a.name) for a in acts])))
         except BaseException:
@@ -101,11 +101,35 @@ class Hardware(ActuatorGroup):
         for g, _ in self.groups:
             g.enable()
         self.torque_on = True
+        self.limits.sent(self._gather_goal(), None)
+
+    def _gather_goal(self) -> np.ndarray:
+        out = np.zeros(len(self.names))
+        for g, idx in self.groups:
+            out[idx] = g.limits.last_goal if g.limits.last_goal is not None else np.nan
+        return out
 
     def disable(self) -> None:
         for g, _ in self.groups:
             g.disable()
         self.torque_on = False
+
+    def disable_each(self) -> None:
+        for g, _ in self.groups:
+            try:
+                g.disable_each()
+            except Exception:   # every other bus still gets its torque off
+                continue
+        self.torque_on = False
+
+    def torque_enabled(self) -> np.ndarray:
+        out = np.full(len(self.names), np.nan)
+        for g, idx in self.groups:
+            out[idx] = g.torque_enabled()
+        return out
+
+    def watchdog_tripped(self) -> list[str]:
+        return [n for g, _ in self.groups if hasattr(g, "watchdog_tripped") for n in g.watchdog_tripped()]
 
     def write(self, goal, *, clamp: bool = False, now: float | None = None) -> np.ndarray:
         """Send (A,) goals; each bus's group checks (or with ``clamp`` holds) them inside limits and slew limit."""
@@ -114,6 +138,7 @@ class Hardware(ActuatorGroup):
         sent = np.zeros_like(goal)
         for g, idx in self.groups:
             sent[idx] = g.write(goal[idx], clamp=clamp, now=now)
+        self.limits.sent(sent, now)
         return sent
 
     def send(self, goal: np.ndarray) -> None:   # write() hands each group its share; nothing is sent from here
@@ -126,8 +151,12 @@ class Hardware(ActuatorGroup):
                 g.safe()
             except Exception as e:   # one bus failing must not keep the others from their safe state
                 errors.append(e)
+        self.torque_on = False
         if errors:
             raise errors[0]
+
+    def safe_verified(self, retries: int = 3) -> list[str]:
+        return [n for g, _ in self.groups for n in g.safe_verified(retries)]
 
     def close(self) -> None:
         self._stack.close()

@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import math
 import os
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -51,6 +50,8 @@ from rig import RigError, Skeleton, humanoid
 
 from .actuator import SAFE_STATES
 from .errors import RobotError
+from .safety import SafetyPolicy, safety_policy
+from .tomlfile import line_of, read_text
 
 AXES = {"x": (0, 1.0), "y": (1, 1.0), "z": (2, 1.0), "-x": (0, -1.0), "-y": (1, -1.0), "-z": (2, -1.0)}
 KINDS = ("humanoid", "puppet")
@@ -105,6 +106,7 @@ class Profile:
     raw: dict
     text: str = ""
     doc: tomlkit.TOMLDocument | None = None
+    safety: SafetyPolicy = SafetyPolicy()
 
     def actuator(self, name: str) -> Actuator:
         for a in self.actuators:
@@ -133,39 +135,6 @@ class Profile:
     def limits(self) -> tuple[np.ndarray, np.ndarray]:
         """(A,) lower and upper joint-angle limits of the actuators, rad."""
         return (np.array([a.lower for a in self.actuators]), np.array([a.upper for a in self.actuators]))
-
-
-def line_of(text: str, table: str, key: str | None = None) -> int | None:
-    """Line of the header ``[table]`` (dotted names, optionally quoted) in TOML ``text``, or of ``key = `` in it."""
-    parts = [r'"?' + re.escape(p) + r'"?' for p in table.split(".")]
-    m = re.search(r"^[ \t]*\[\s*" + r"\s*\.\s*".join(parts) + r"\s*\]", text, re.MULTILINE)
-    if not m:
-        return None
-    line = text.count("\n", 0, m.start()) + 1
-    if key:
-        k = re.compile(r"^[ \t]*" + re.escape(key) + r"\s*=", re.MULTILINE).search(text, m.end())
-        nxt = re.compile(r"^[ \t]*\[", re.MULTILINE).search(text, m.end())
-        if k and (not nxt or k.start() < nxt.start()):
-            line = text.count("\n", 0, k.start()) + 1
-    return line
-
-
-def read_text(path: Path, what: str = "profile file") -> str:
-    """A UTF-8 text file, or a RobotError that names it and says why not."""
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise RobotError(f"no such {what}", path) from None
-    except IsADirectoryError:
-        raise RobotError(f"is a directory, not a {what}", path) from None
-    except OSError as e:
-        raise RobotError(f"cannot read: {e.strerror}", path) from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        line = data.count(b"\n", 0, e.start) + 1
-        raise RobotError(f"not UTF-8 text (byte {data[e.start]:#04x}); save the {what} as UTF-8", path, line) \
-            from None
 
 
 class _Checker:
@@ -286,7 +255,8 @@ def parse_profile(text: str, path: Path | None = None) -> Profile:
         model = c.text_value(a, table, "model", "")
         actuators.append(Actuator(aname, bus, aid, model, skel.names[j], axis, lower, upper, mv,
                                   {k: v for k, v in a.items() if k not in _ACTUATOR_KEYS}))
-    return Profile(path, name, kind, safe, rate, skel, mass, buses, actuators, raw, text, doc)
+    safety = safety_policy(c.table(raw, "safety"), path, text)
+    return Profile(path, name, kind, safe, rate, skel, mass, buses, actuators, raw, text, doc, safety)
 
 
 def load_profile(path: str | os.PathLike) -> Profile:

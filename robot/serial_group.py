@@ -12,12 +12,12 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from drivers import Bus, BusError
+from drivers import Bus, BusError, NoReply
 from drivers.calibration import CalibrationTable, JointCalibration
 from drivers.models import get_model
 
 from .actuator import SAFE_STATES, ActuatorGroup, ActuatorState
-from .errors import RobotError
+from .errors import ActuatorFault, RobotError
 from .limits import Limits
 
 # Sign of Homing_Offset in the reading: Dynamixel X adds it (reading = actual + offset), Feetech STS subtracts it.
@@ -52,15 +52,24 @@ def _first(table, *names: str) -> str | None:
     return next((n for n in names if n in table), None)
 
 
+WATCHDOG_UNIT = 0.02   # s per count of Dynamixel's Bus_Watchdog
+
+
 class SerialGroup(ActuatorGroup):
     """Servos of one protocol on one :class:`drivers.Bus`, driven in radians.
 
     ``clock`` times the slew limit (``time.monotonic`` by default; a test or a simulation hands its own).
+    ``bus_watchdog`` (s, 0 = off) arms the servos' own watchdog while torque is on, where they have one (Dynamixel
+    X: Bus_Watchdog): a process killed mid-run, or a cut cable, then stops the motors within that time.
     """
 
     def __init__(self, bus: Bus, joints: Sequence[Joint], safe_state: str = "torque_off", *,
-                 max_step_time: float = 0.05, clock: Callable[[], float] = time.monotonic):
+                 max_step_time: float = 0.05, clock: Callable[[], float] = time.monotonic,
+                 bus_watchdog: float = 0.0):
         self.bus = bus
+        if not 0.0 <= bus_watchdog <= 127 * WATCHDOG_UNIT:
+            raise RobotError(f"bus_watchdog must be 0 (off) or up to {127 * WATCHDOG_UNIT:g} s, got {bus_watchdog}")
+        self.bus_watchdog = bus_watchdog
         self.joints = list(joints)
         if safe_state not in SAFE_STATES:
             raise RobotError(f"safe_state must be one of {', '.join(SAFE_STATES)}, got {safe_state!r}")
@@ -172,15 +181,95 @@ class SerialGroup(ActuatorGroup):
     def enable(self) -> None:
         """Torque on, holding the present pose (the first goal may only move from where the joints are)."""
         self.apply_homing()
+        self.apply_servo_limits()
         present = self.read()
         self.bus.sync_write(self.ids, "Goal_Position", self.table.to_ticks(present))
         self.bus.torque(self.ids, True)
         self.torque_on = True
         self.limits.sent(present, None)
+        self.arm_watchdog()
 
     def disable(self) -> None:
+        self.disarm_watchdog()
         self.bus.torque(self.ids, False)
         self.torque_on = False
+
+    def disable_each(self) -> None:
+        for i in self.ids:
+            try:
+                if "Bus_Watchdog" in self.bus.family.table:
+                    self.bus.write(i, "Bus_Watchdog", 0)
+                self.bus.write(i, "Torque_Enable", 0)
+            except BusError:
+                continue   # the next servo still gets its torque off; read-back names this one
+        self.torque_on = False
+
+    def torque_enabled(self) -> np.ndarray:
+        try:
+            v = self.bus.sync_read(self.ids, "Torque_Enable").astype(float)
+        except NoReply as e:
+            v = np.array([float(e.partial[i]) if i in e.partial else np.nan for i in self.ids])
+        except BusError:
+            v = np.full(len(self.ids), np.nan)
+        return v
+
+    # -- limits held by the servos themselves
+    def arm_watchdog(self) -> None:
+        """Arm the servos' bus watchdog (Dynamixel X) for ``bus_watchdog`` seconds without an instruction."""
+        if self.bus_watchdog > 0 and "Bus_Watchdog" in self.bus.family.table:
+            self.bus.sync_write(self.ids, "Bus_Watchdog", max(1, round(self.bus_watchdog / WATCHDOG_UNIT)))
+
+    def disarm_watchdog(self) -> None:
+        """0 to Bus_Watchdog: turns it off and clears a tripped one (the servo refuses goals until then)."""
+        if self.bus_watchdog > 0 and "Bus_Watchdog" in self.bus.family.table:
+            self.bus.sync_write(self.ids, "Bus_Watchdog", 0)
+
+    def watchdog_tripped(self) -> list[str]:
+        """Actuators whose bus watchdog fired (the register reads 255 and goal writes are refused)."""
+        if not (self.bus_watchdog > 0 and "Bus_Watchdog" in self.bus.family.table):
+            return []
+        v = self.bus.sync_read(self.ids, "Bus_Watchdog")
+        return [n for n, x in zip(self.names, v) if int(x) & 0xFF == 0xFF or int(x) < 0]
+
+    def apply_servo_limits(self) -> list[str]:
+        """The profile's limits written into the servos, so they hold them even if the host misbehaves: the slew
+        limit as the servo's own velocity limit (Dynamixel Profile_Velocity, Feetech Goal_Velocity), and the joint
+        limits as its position limits where the travel does not cross the encoder seam. Torque must be off.
+        Returns what was set, for the log."""
+        table = self.bus.family.table
+        done = []
+        models = [get_model(j.model) if j.model else None for j in self.joints]
+        vel_reg = "Profile_Velocity" if "Profile_Velocity" in table else (
+            "Goal_Velocity" if "Goal_Velocity" in table and "Lock" in table else None)
+        if vel_reg and all(m is not None and "velocity" in m.units for m in models):
+            units = np.array([m.units["velocity"] for m in models])
+            counts = np.maximum(1, np.floor(self.limits.max_velocity / units)).astype(np.int64)
+            self.bus.sync_write(self.ids, vel_reg, np.minimum(counts, (1 << (8 * min(table[vel_reg].size, 2) - 1)) - 1))
+            done.append(vel_reg)
+        if "Min_Position_Limit" in table and "Max_Position_Limit" in table:
+            lo = self.table.to_ticks(self.limits.lower)
+            hi = self.table.to_ticks(self.limits.upper)
+            lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
+            # a travel across the seam (or a reversed one that wraps) cannot be one min..max interval
+            ok = [not c.crosses_seam and (not c.wraps_at or (0 <= a <= b < c.wraps_at))
+                  for c, a, b in zip(self.table.cals, lo, hi)]
+            # EEPROM wears: write only where the servo holds other values
+            have_lo = self.bus.sync_read(self.ids, "Min_Position_Limit")
+            have_hi = self.bus.sync_read(self.ids, "Max_Position_Limit")
+            ok = [k and (a != x or b != y) for k, a, b, x, y in zip(ok, lo, hi, have_lo, have_hi)]
+            ids = [i for i, k in zip(self.ids, ok) if k]
+            if ids:
+                lo_ok = [int(x) for x, k in zip(lo, ok) if k]
+                hi_ok = [int(x) for x, k in zip(hi, ok) if k]
+                unlock = "Lock" in table
+                if unlock:
+                    self.bus.sync_write(ids, "Lock", 0)
+                self.bus.sync_write(ids, "Min_Position_Limit", lo_ok)
+                self.bus.sync_write(ids, "Max_Position_Limit", hi_ok)
+                if unlock:
+                    self.bus.sync_write(ids, "Lock", 1)
+                done.append("position limits")
+        return done
 
     def safe(self) -> None:
         if not self.bus.closed:
@@ -204,8 +293,8 @@ class SerialGroup(ActuatorGroup):
         if bad:
             name, what = next(iter(bad.items()))
             i = self.ids[self.names.index(name)]
-            raise BusError(f"{name} (ID {i}) reports {what}: it drops torque until rebooted (power-cycle it, or "
-                           "the reboot instruction); nothing was sent")
+            raise ActuatorFault(f"{name} (ID {i}) reports {what}: it drops torque until rebooted (power-cycle it, "
+                                "or the reboot instruction); nothing was sent", list(bad), "alarm")
         return super().write(goal, clamp=clamp, now=now)
 
     def send(self, goal: np.ndarray) -> None:

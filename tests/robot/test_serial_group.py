@@ -193,7 +193,7 @@ def test_an_overloaded_servo_is_named_and_no_more_goals_are_sent(sim_url):
             g.read()
         assert g.faults() == {"knee": "overload"}
         goal_before = sim.servo(1).get("Goal_Position")
-        with pytest.raises(BusError, match=r"knee \(ID 2\) reports overload: .*power-cycle.*nothing was sent"):
+        with pytest.raises(RobotError, match=r"knee \(ID 2\) reports overload: .*power-cycle.*nothing was sent"):
             g.write(g.last_goal)
         g.bus.ping(1)
         assert sim.servo(1).get("Goal_Position") == goal_before
