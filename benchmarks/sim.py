@@ -1,4 +1,5 @@
-"""Software cost and wire-timing fidelity of the simulated bus: ``python -m drivers.sim.bench`` prints one JSON line.
+"""Software cost and wire-timing fidelity of the simulated bus: ``.venv/bin/python benchmarks/sim.py`` prints one
+JSON line.
 
 Figures (20 XL430s, Present Position sync read + Goal Position sync write per cycle, servos moving):
 ``sim_only_us`` the simulator's own cost per cycle (bytes in, bytes out, physics); ``sdk_url_us`` the unmodified
@@ -16,11 +17,11 @@ import os
 import platform
 import sys
 import time
+from pathlib import Path
 
-from ..codec import dynamixel2 as dx
-from .bus import SimBus
-from .pty import PtyEndpoint
-from .url import forget, register, url_port_handler
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))   # run as a script from anywhere, like the others
+from drivers.codec import dynamixel2 as dx  # noqa: E402
+from drivers.sim import PtyEndpoint, SimBus, forget, register, url_port_handler  # noqa: E402
 
 IDS = list(range(1, 21))
 FAILED = [0]   # SDK cycles that timed out during this run
