@@ -32,7 +32,7 @@ sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine  # noqa: E402
 
-from drivers.bus import NoReply, open_bus  # noqa: E402
+from drivers import NoReply, open_bus  # noqa: E402
 from drivers.sim import SimBus, forget, register  # noqa: E402
 
 BAUD = 1_000_000

@@ -6,9 +6,11 @@ from typing import Sequence
 import dynamixel_sdk as dxl
 import numpy as np
 
-from .bus import Reg, ServoError, decode
 from .codec import dynamixel2 as dx2
+from .errors import ServoError
+from .models import Reg
 from .sdkbus import SdkBus
+from .values import decode
 
 # Protocol 2.0 status error numbers (low 7 bits of the error byte); bit 7 is the hardware alert.
 P2_ERRORS = {1: "result fail", 2: "instruction error", 3: "CRC error", 4: "data range error (value outside what "

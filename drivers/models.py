@@ -1,6 +1,8 @@
 """Servo models as data: one control table per family, and a registry of models by the name users know.
 
-Adding a servo model is adding a :class:`Model` row (and, for a new family, a table), not a branch in code.
+Adding a servo model is adding a :class:`Model` row (:func:`register_model`; for a new family, a table and
+:func:`register_family`), not a branch in code. Which protocol speaks which family is the protocol table's
+(:mod:`drivers.protocols`).
 Each register is ``Reg(addr, size, access, default)``; ``access`` is ``"R"`` (read-only) or ``"RW"``.
 Everything below ``Model.eeprom_end`` is EEPROM (persists across power cycles; Dynamixel refuses writes to it with
 torque on, Feetech keeps them only while Lock is 0); everything from it on is RAM (reset at power-on).
@@ -18,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from .errors import BusError
+from . import protocols
 
 
 class UnknownModelError(BusError):
@@ -208,7 +211,6 @@ FEETECH_HW_ERRORS = {"voltage": 0x01, "angle": 0x02, "overheat": 0x04, "current"
 class Family:
     """Addresses and encodings shared by every model of one series."""
     name: str
-    protocols: tuple[str, ...]
     table: dict[str, Reg]
     signed: dict[str, tuple[str, int]]
     eeprom_end: int
@@ -217,14 +219,34 @@ class Family:
     hw_errors: dict[str, int]         # condition -> error bit
     return_delay_unit: float          # s per Return_Delay_Time count
 
+    @property
+    def protocols(self) -> tuple[str, ...]:
+        """The protocols whose rows (:mod:`drivers.protocols`) speak this family."""
+        return tuple(n for n, row in protocols.PROTOCOLS.items() if row.family == self.name)
 
-FAMILIES = {
-    "x": Family("x", ("dynamixel2",), X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6),
-    "ax": Family("ax", ("dynamixel1",), AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6),
-    "sts": Family("sts", ("feetech-sts",), STS_SERIES, STS_SIGNED, 40, "little", FEETECH_BAUD, FEETECH_HW_ERRORS,
-                  2e-6),
-    "scs": Family("scs", ("feetech-scs",), SCS_SERIES, SCS_SIGNED, 40, "big", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6),
-}
+
+FAMILIES: dict[str, Family] = {}
+
+
+def register_family(family: Family) -> Family:
+    """Add (or replace) a servo family, by its name."""
+    FAMILIES[family.name] = family
+    return family
+
+
+def get_family(name: str) -> Family:
+    """The family called ``name``; one-line error listing the known ones."""
+    try:
+        return FAMILIES[name]
+    except KeyError:
+        raise UnknownModelError(f"unknown servo family {name!r}; known: {', '.join(FAMILIES)}") from None
+
+
+for _family in (Family("x", X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6),
+                Family("ax", AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6),
+                Family("sts", STS_SERIES, STS_SIGNED, 40, "little", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6),
+                Family("scs", SCS_SERIES, SCS_SIGNED, 40, "big", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6)):
+    register_family(_family)
 
 
 @dataclass(frozen=True)
@@ -293,7 +315,16 @@ def _x(name, number, stall, rpm, volts, current_unit, **defaults):
     return Model(name, number, FAMILIES["x"], 4096, 2048, 0, 4095, units, stall, rpm * RPM, volts, defaults)
 
 
-_MODELS = [
+MODELS: dict[str, Model] = {}
+
+
+def register_model(model: Model) -> Model:
+    """Add (or replace) a servo model, by its name (lower case, ``-`` for ``_``) as :func:`get_model` finds it."""
+    MODELS[model.name.lower().replace("_", "-")] = model
+    return model
+
+
+for _model in [
     _x("xl430-w250", 1060, 1.5, 61.0, 12.0, None, Temperature_Limit=72, Max_Voltage_Limit=140, Min_Voltage_Limit=60,
        Velocity_Limit=265),
     _x("xm430-w350", 1020, 4.1, 46.0, 12.0, 2.69e-3, Temperature_Limit=80, Max_Voltage_Limit=160,
@@ -314,9 +345,8 @@ _MODELS = [
     Model("scs0009", 1284, FAMILIES["scs"], 1024 * 360 / 300, 512, 0, 1023,
           {"position": (300 / 1024) * math.pi / 180, "velocity": (300 / 1024) * math.pi / 180, "load": 0.001,
            "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6}, 0.23, 100.0 * RPM, 6.0),
-]
-MODELS: dict[str, Model] = {m.name: m for m in _MODELS}
-PROTOCOLS = ("dynamixel2", "dynamixel1", "feetech-sts", "feetech-scs")
+]:
+    register_model(_model)
 
 
 def get_model(name: str) -> Model:
@@ -329,8 +359,9 @@ def get_model(name: str) -> Model:
 
 def model_by_number(protocol: str, number: int) -> Model:
     """The model a ping answered with ``number`` on ``protocol``."""
-    for m in _MODELS:
-        if m.model_number == number and protocol in m.family.protocols:
+    family = protocols.protocol(protocol).family
+    for m in MODELS.values():
+        if m.model_number == number and m.family.name == family:
             return m
     raise UnknownModelError(f"no known {protocol} servo has model number {number}")
 

@@ -13,9 +13,12 @@ from typing import Sequence
 import numpy as np
 import serial
 
-from .bus import Bus, NoReply, PortError, Reg, decode, port_error, sdk_port_class, value_dtype, value_format
+from .bus import Bus
 from .codec.group import SyncRead, SyncWrite
-from .errors import BusError
+from .errors import BusError, NoReply, PortError
+from .models import Reg
+from .port import port_error, sdk_port_class
+from .values import decode, value_dtype, value_format
 
 
 class SdkBus(Bus):

@@ -21,7 +21,8 @@ import time
 from typing import Iterable
 
 from ..errors import BusError
-from ..models import PROTOCOLS, get_model
+from ..models import get_model
+from ..protocols import load, protocol as protocol_row
 from .faults import Faults
 from .servo import CONTROL_PERIOD, SimServo
 from .wire import Wire
@@ -55,25 +56,13 @@ def parse_ids(spec) -> list[int]:
     return sorted(set(ids))
 
 
-def _engine(protocol: str, bus):
-    if protocol == "dynamixel2":
-        from .dynamixel2 import Dynamixel2Engine
-        return Dynamixel2Engine(bus)
-    if protocol == "dynamixel1":
-        from .dynamixel1 import Dynamixel1Engine
-        return Dynamixel1Engine(bus)
-    from .feetech import FeetechEngine
-    return FeetechEngine(bus, protocol)
-
-
 class SimBus:
     """Simulated servos of ``model`` at ``ids`` on one ``protocol`` wire at ``baud``."""
 
     def __init__(self, protocol: str, model: str, ids: Iterable[int] | str, *, baud: int = 1_000_000,
                  clock=None, wire_clock=None, wire_timing: bool = False, faults: Faults | str | None = None,
                  seed: int = 0):
-        if protocol not in PROTOCOLS:
-            raise BusError(f"unknown simulated protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
+        row = protocol_row(protocol)
         self.model = get_model(model)
         if protocol not in self.model.family.protocols:
             raise BusError(f"servo model {self.model.name} speaks {self.model.protocol}, not {protocol}")
@@ -84,7 +73,7 @@ class SimBus:
         self.faults = faults if isinstance(faults, Faults) else Faults.parse(faults or "", seed=seed)
         self.wire = Wire(wire_clock or time.perf_counter, self.baud, wire_timing)
         self.lock = threading.RLock()
-        self.engine = _engine(protocol, self)
+        self.engine = load(row.engine)(self)   # the row names the engine's module: only this one is imported
         self._split = self.engine.codec.split
         self.servos: list[SimServo] = []
         self.unplugged: set[int] = set()       # indexes into self.servos

@@ -18,9 +18,6 @@ class Dynamixel1Engine(FeetechEngine):
     instructions = {"ping": d1.PING, "read": d1.READ, "write": d1.WRITE, "reg_write": d1.REG_WRITE,
                     "action": d1.ACTION, "sync_read": -1, "sync_write": d1.SYNC_WRITE, "bulk_read": d1.BULK_READ}
 
-    def __init__(self, bus, protocol: str = "dynamixel1"):
-        super().__init__(bus, protocol)
-
     def refuse(self, servo, outcome) -> int:
         return ERROR_OF.get(outcome, d1.ERR_RANGE)
 

@@ -15,9 +15,9 @@ class FeetechEngine:
     instructions = {"ping": ft.PING, "read": ft.READ, "write": ft.WRITE, "reg_write": ft.REG_WRITE,
                     "action": ft.ACTION, "sync_read": ft.SYNC_READ, "sync_write": ft.SYNC_WRITE}
 
-    def __init__(self, bus, protocol: str = "feetech-sts"):
+    def __init__(self, bus):
         self.bus = bus
-        self.protocol = protocol
+        self.protocol = bus.protocol
         self._cache: dict[tuple[int, int, bytes], bytes] = {}
         self.after: list = []    # what servos do once their reply is on its way (reset, reboot)
 

@@ -14,13 +14,11 @@ import threading
 from urllib.parse import parse_qsl, urlsplit
 
 from ..errors import BusError
-from ..models import PROTOCOLS
+from ..protocols import protocol as protocol_row
 from .bus import SimBus
 
 _REGISTRY: dict[tuple, SimBus] = {}
 _LOCK = threading.Lock()
-DEFAULT_MODEL = {"dynamixel2": "xl430-w250", "dynamixel1": "ax-12a", "feetech-sts": "sts3215",
-                 "feetech-scs": "scs0009"}
 OPTIONS = ("model", "ids", "name", "baud", "wire_timing", "fault", "seed")
 
 
@@ -30,8 +28,10 @@ def parse_url(url: str) -> dict:
     if parts.scheme != "sim":
         raise BusError(f"not a simulated-bus URL (want sim://PROTOCOL?...): {url!r}")
     protocol = parts.netloc or parts.path.strip("/")
-    if protocol not in PROTOCOLS:
-        raise BusError(f"{url!r}: unknown protocol {protocol!r}; known: {', '.join(PROTOCOLS)}")
+    try:
+        row = protocol_row(protocol)
+    except BusError as e:
+        raise BusError(f"{url!r}: {e}") from None
     q = dict(parse_qsl(parts.query, keep_blank_values=True))
     unknown = sorted(set(q) - set(OPTIONS))
     if unknown:
@@ -41,7 +41,7 @@ def parse_url(url: str) -> dict:
         seed = int(q.get("seed", 0))
     except ValueError:
         raise BusError(f"{url!r}: baud and seed must be integers") from None
-    return {"protocol": protocol, "model": q.get("model", DEFAULT_MODEL[protocol]), "ids": q.get("ids", "1"),
+    return {"protocol": protocol, "model": q.get("model", row.default_model), "ids": q.get("ids", "1"),
             "name": q.get("name"), "baud": baud, "seed": seed, "fault": q.get("fault", ""),
             "wire_timing": q.get("wire_timing", "0").lower() in ("1", "true", "yes", "on")}
 

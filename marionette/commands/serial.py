@@ -14,20 +14,17 @@ from typing import Optional
 import numpy as np
 import typer
 
-from drivers import BusError
-from drivers.bus import PROTOCOL_FAMILY, Bus, open_bus
+from drivers import Bus, BusError, open_bus
 from drivers.calibration import (JointCalibration, capture_range, centre_seam, read_calibration, read_lerobot_json,
                                  write_calibration, write_lerobot_json)
-from drivers.models import FAMILIES
-from drivers.motors import HOMING_SIGN, Joint, MotorGroup, default_calibration
+from drivers.models import get_family
+from drivers.motors import Joint, MotorGroup, default_calibration
+from drivers.protocols import PROTOCOLS, protocol_names
+from drivers.protocols import protocol as protocol_row
 
 servo_app = typer.Typer(no_args_is_help=True, help="Read or write one register of one servo, by register name.")
 
-PROTOCOL_HELP = "dynamixel2 | dynamixel1 | feetech-sts | feetech-scs"
-# Rates the vendor SDKs accept; a family's nominal rate within 3 % of one of these is reached through it.
-SDK_BAUDS = {"dynamixel": [9600, 19200, 38400, 57600, 115200, 230400, 460800, 500000, 576000, 921600, 1000000,
-                           1152000, 2000000, 2500000, 3000000, 3500000, 4000000],
-             "feetech": [4800, 9600, 14400, 19200, 38400, 57600, 115200, 128000, 250000, 500000, 1000000]}
+PROTOCOL_HELP = " | ".join(protocol_names())
 
 
 def register(app: typer.Typer) -> None:
@@ -37,16 +34,15 @@ def register(app: typer.Typer) -> None:
 
 
 def _protocol(p: str) -> str:
-    if p not in PROTOCOL_FAMILY:
-        raise BusError(f"unknown protocol {p!r}; one of {PROTOCOL_HELP}")
-    return p
+    return protocol_row(p).name   # a one-line error listing the known ones
 
 
 def candidate_bauds(protocol: str) -> list[int]:
     """The baud rates a servo of ``protocol`` can be set to, as the SDK can open them, fastest first."""
-    sdk = SDK_BAUDS["dynamixel" if protocol.startswith("dynamixel") else "feetech"]
+    row = protocol_row(protocol)
+    sdk = row.sdk_bauds   # a family's nominal rate within 3 % of one of these is reached through it
     out = []
-    for b in FAMILIES[PROTOCOL_FAMILY[protocol]].baud.values():
+    for b in get_family(row.family).baud.values():
         near = min(sdk, key=lambda s: abs(s - b))
         if abs(near - b) <= 0.03 * b and near not in out:
             out.append(near)
@@ -95,7 +91,7 @@ def _hint(port: str, protocol: str, baud: int, ids) -> str:
     for b in candidate_bauds(protocol):
         if b != baud and _probe(port, protocol, b, few):
             return f"servos there answer at {b} baud: use --baud {b}"
-    for other in PROTOCOL_FAMILY:
+    for other in PROTOCOLS:
         if other == protocol:
             continue
         try:
@@ -218,7 +214,7 @@ def _groups(profile, bus_name):
     for name, spec in profile.buses.items():
         if bus_name and name != bus_name:
             continue
-        if spec.protocol not in PROTOCOL_FAMILY:
+        if spec.protocol not in PROTOCOLS:
             continue
         acts = [a for a in profile.actuators if a.bus == name]
         if acts:
@@ -231,7 +227,7 @@ def _groups(profile, bus_name):
 
 def _zero_homing(bus: Bus, acts) -> None:
     """Homing_Offset 0 (torque off) so capture sees the encoders' own readings."""
-    if HOMING_SIGN.get(bus.protocol) is None:
+    if protocol_row(bus.protocol).homing_sign is None:
         return
     ids = [a.id for a in acts]
     bus.torque(ids, False)
@@ -363,7 +359,7 @@ def _capture(group: MotorGroup, acts, old, lines: Lines, rate: float) -> dict[st
             break
     lo, hi = capture_range(np.array(samples), wraps)
     out = {}
-    sign = HOMING_SIGN.get(proto)
+    sign = protocol_row(proto).homing_sign
     for k, a in enumerate(acts):
         d = defaults[k]
         c = JointCalibration(zero=int(zero[k]), direction=int(direction[k]), range_min=int(lo[k]), range_max=int(hi[k]),

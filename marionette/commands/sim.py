@@ -14,9 +14,10 @@ from typing import Optional
 import typer
 
 from drivers import BusError
-from drivers.models import PROTOCOLS
+from drivers.models import MODELS
+from drivers.protocols import protocol as protocol_row
+from drivers.protocols import protocol_names
 from drivers.sim import PtyEndpoint, SimBus
-from drivers.sim.url import DEFAULT_MODEL
 
 sim_app = typer.Typer(no_args_is_help=True, help="Simulated servo buses that speak the real bytes.")
 
@@ -27,20 +28,18 @@ def register(app: typer.Typer) -> None:
 
 @sim_app.command("serial")
 def serial_cmd(
-    protocol: str = typer.Option(..., "--protocol", help=" | ".join(PROTOCOLS)),
-    model: Optional[str] = typer.Option(None, "--model", help="xl430-w250, xm430-w350, xm540-w270, xl330-m288, "
-                                                              "ax-12a, sts3215, scs0009 (default: per protocol)"),
+    protocol: str = typer.Option(..., "--protocol", help=" | ".join(protocol_names())),
+    model: Optional[str] = typer.Option(None, "--model", help=f"{', '.join(MODELS)} (default: per protocol)"),
     ids: str = typer.Option("1", "--ids", help="servo IDs, e.g. 1-20 or 1,3,5-7"),
     baud: int = typer.Option(1_000_000, "--baud", help="bits/s the servos listen at"),
     wire_timing: bool = typer.Option(False, "--wire-timing", help="deliver replies when a real wire would"),
     fault: str = typer.Option("", "--fault", help="e.g. drop=0.01,corrupt=0.005,late=0.01,late_s=0.05,sag=3,seed=1"),
 ) -> None:
     """Serve simulated servos on a pseudo-terminal until SIGINT or SIGTERM."""
-    if protocol not in PROTOCOLS:
-        raise BusError(f"unknown protocol {protocol!r}; one of {', '.join(PROTOCOLS)}")
+    row = protocol_row(protocol)
     if baud <= 0:
         raise BusError(f"--baud must be a positive number of bits/s, got {baud}")
-    bus = SimBus(protocol, model or DEFAULT_MODEL[protocol], ids, baud=baud, wire_timing=wire_timing, faults=fault)
+    bus = SimBus(protocol, model or row.default_model, ids, baud=baud, wire_timing=wire_timing, faults=fault)
     endpoint = PtyEndpoint(bus)
     stop = threading.Event()
 

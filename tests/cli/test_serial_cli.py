@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from drivers.bus import open_bus
+from drivers import open_bus
 from drivers.calibration import read_calibration, write_calibration
 from drivers.motors import Joint, MotorGroup
 from drivers.sim import bus_for_url, forget
@@ -255,14 +255,14 @@ def test_a_misspelt_register_name_gets_a_suggestion(cli):
 def test_a_slow_usb_latency_timer_is_explained_once_on_stderr(cli, monkeypatch, tmp_path):
     import os
 
-    import drivers.bus
+    import drivers.latency
     from drivers.sim import PtyEndpoint, SimBus
     with PtyEndpoint(SimBus("dynamixel2", "xl430-w250", [1, 2])) as ep:
         # the pty stands in for a ttyUSB: a sysfs entry of its name says its timer is FTDI's default
         entry = tmp_path / "sysfs" / os.path.basename(ep.path)
         entry.mkdir(parents=True)
         (entry / "latency_timer").write_text("16\n")
-        monkeypatch.setattr(drivers.bus, "USB_SERIAL_SYSFS", str(tmp_path / "sysfs"))
+        monkeypatch.setattr(drivers.latency, "USB_SERIAL_SYSFS", str(tmp_path / "sysfs"))
         r = cli("scan", "--port", ep.path, "--protocol", "dynamixel2", "--ids", "1-3", "--json")
     assert r.code == 0, r.err
     assert [row["id"] for row in r.json()] == [1, 2]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scservo_sdk
 
-from drivers.bus import NoReply, ServoError, open_bus
+from drivers import NoReply, ServoError, open_bus
 from drivers.sim import PtyEndpoint, SimBus
 
 TICKS_PER_RAD = 4096 / (2 * math.pi)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from drivers import BusError
-from drivers.bus import open_bus
+from drivers import open_bus
 from drivers.calibration import JointCalibration, centre_seam
 from drivers.motors import Joint, LimitError, MotorGroup
 from drivers.sim import SimBus, forget, register
@@ -180,7 +180,7 @@ def test_an_overloaded_servo_is_named_and_no_more_goals_are_sent(sim_url):
 
 CLIENT = r"""
 import sys, time
-from drivers.bus import open_bus
+from drivers import open_bus
 from drivers.motors import Joint, MotorGroup
 with MotorGroup(open_bus(sys.argv[1], "dynamixel2"), [Joint("hip", 1, -0.5, 0.5, 2.0)]) as g:
     g.enable()

@@ -1,7 +1,7 @@
 """USB adapters' latency timer: read from sysfs, used as the reply allowance, and a slow one explained to the user."""
 import os
 
-from drivers.bus import default_latency_ms, latency_notes, usb_latency_timer_ms
+from drivers.latency import default_latency_ms, latency_notes, usb_latency_timer_ms
 
 
 def fake_sysfs(tmp_path, name, value):

@@ -1,0 +1,133 @@
+"""The serial port a bus runs on: opening it by path or URL, errors that say what to check, and the vendor SDKs'
+``PortHandler`` made to open URLs, clear its input for real and wait without spinning."""
+from __future__ import annotations
+
+import errno
+import os
+import select
+
+import serial
+
+try:
+    import termios
+except ImportError:   # not POSIX: ports go through pyserial for everything
+    termios = None
+
+from .errors import PortError
+
+
+def open_serial(port: str, baud: int) -> serial.SerialBase:
+    """pyserial port for a device/pty path or a URL (``sim://``, ``socket://``, ``loop://``); errors say what to check."""
+    try:
+        if "://" in port:
+            # sim:// finds drivers.sim.protocol_sim through the handler package drivers/__init__ registers, so the
+            # simulator is imported only when a sim:// URL is opened
+            return serial.serial_for_url(port, baudrate=baud, timeout=0)
+        # exclusive: a second program on the same adapter garbles both conversations; refuse it up front
+        return serial.Serial(port=port, baudrate=baud, bytesize=serial.EIGHTBITS, timeout=0, exclusive=True)
+    except serial.SerialException as e:
+        raise port_error(port, e) from None
+    except ValueError as e:
+        if "://" in port:
+            raise PortError(f"cannot open bus URL {port!r}: {e}") from None
+        raise PortError(f"cannot open {port} at {baud} baud: {e}") from None
+    except OSError as e:
+        raise port_error(port, e) from None
+
+
+def port_error(port: str, e: Exception) -> PortError:
+    code = getattr(e, "errno", None)
+    text = str(e)
+    if code == errno.ENOENT or "No such file" in text:
+        return PortError(f"no such port {port}: is the adapter plugged in? (ls /dev/ttyUSB* /dev/ttyACM*)")
+    if code in (errno.EACCES, errno.EPERM) or "Permission denied" in text:
+        return PortError(f"no permission to open {port}: add yourself to the 'dialout' group "
+                         "(sudo usermod -aG dialout $USER, then log in again)")
+    if code in (errno.EBUSY, errno.EAGAIN) or "exclusively lock" in text or "busy" in text.lower():
+        return PortError(f"port {port} is busy: another program (another marionette, LeRobot, Dynamixel Wizard) "
+                         "has it open; close that first")
+    if code == errno.EIO:
+        return PortError(f"lost {port} (I/O error): the adapter was unplugged or the simulator stopped")
+    return PortError(f"cannot open {port}: {text}")
+
+
+def sdk_port_class(base: type) -> type:
+    """A subclass of an SDK ``PortHandler`` that opens URLs, clears its input for real, and waits without spinning.
+
+    On a serial device or pty it reads and writes the descriptor itself: pyserial spends two or three system calls
+    and a timeout object on every read and write (select, then read; write, then select for writability), which
+    on a bus cycle of a few hundred microseconds is a visible share.
+    """
+
+    class Port(base):
+        latency_ms = 16.0  # the FTDI default latency timer; the SDK allows twice this for every reply
+
+        def setupPort(self, cflag_baud):
+            if self.is_open:
+                self.closePort()
+            self.ser = open_serial(self.port_name, self.baudrate)
+            self.is_open = True
+            self.ser.reset_input_buffer()
+            self.tx_time_per_byte = (1000.0 / self.baudrate) * 10.0
+            self._fd = None  # in-process URL ports have no descriptor; their replies are ready at once
+            if termios is not None and isinstance(self.ser, serial.Serial):
+                self._fd = self.ser.fileno()
+                os.set_blocking(self._fd, False)   # as pyserial opens it; reads below rely on it
+            return True
+
+        def clearPort(self):
+            # scservo_sdk's clearPort() only flushes output, so a late reply to the last instruction would be
+            # read as the answer to this one; drop whatever is waiting instead.
+            if self._fd is None:
+                self.ser.reset_input_buffer()
+            else:
+                termios.tcflush(self._fd, termios.TCIFLUSH)   # what pyserial's reset_input_buffer does
+
+        def setPacketTimeout(self, packet_length):
+            self.packet_start_time = self.getCurrentTime()
+            self.packet_timeout = self.tx_time_per_byte * packet_length + self.latency_ms * 2.0 + 2.0
+
+        def readPort(self, length):
+            # The SDKs poll readPort with timeout=0 in a tight loop (100 % of a core while waiting). Sleeping in
+            # select until bytes arrive or the packet deadline passes gives the same answer without the spin.
+            fd = self._fd
+            if fd is None:
+                return self.ser.read(length)
+            try:
+                data = os.read(fd, length)   # pyserial sets VMIN = VTIME = 0: b"" when nothing has arrived
+            except BlockingIOError:
+                data = b""
+            if data or not length:
+                return data
+            left = (self.packet_timeout - self.getTimeSinceStart()) / 1000.0
+            if left <= 0 or not select.select([fd], [], [], min(left, 0.05))[0]:
+                return b""
+            try:
+                data = os.read(fd, length)
+            except BlockingIOError:
+                return b""
+            if not data:
+                # what pyserial says too: a tty that select calls readable but that gives nothing has gone away
+                raise serial.SerialException("device reports readiness to read but returned no data "
+                                             "(device disconnected or multiple access on port?)")
+            return data
+
+        def writePort(self, packet):
+            fd = self._fd
+            if fd is None:
+                return self.ser.write(packet)
+            data = packet if isinstance(packet, bytes) else bytes(packet)
+            done = 0
+            while True:
+                try:
+                    done += os.write(fd, data[done:] if done else data)
+                except BlockingIOError:
+                    pass
+                if done >= len(data):
+                    return done
+                # the output buffer is full (a slow adapter): wait for room, as pyserial does
+                if not select.select([], [fd], [], 1.0)[1]:
+                    raise serial.SerialTimeoutException(f"write to {self.port_name} timed out")
+
+    Port.__name__ = f"Url{base.__module__.split('.')[0]}PortHandler"
+    return Port
