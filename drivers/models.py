@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 from .errors import BusError
 from . import protocols
+from .behaviour import Behaviour
 
 
 class UnknownModelError(BusError):
@@ -218,6 +219,7 @@ class Family:
     baud: dict[int, int]              # Baud_Rate register value -> bits/s
     hw_errors: dict[str, int]         # condition -> error bit
     return_delay_unit: float          # s per Return_Delay_Time count
+    behaviour: Behaviour = Behaviour()   # what the servos do beyond the table (read by the simulator)
 
     @property
     def protocols(self) -> tuple[str, ...]:
@@ -242,10 +244,26 @@ def get_family(name: str) -> Family:
         raise UnknownModelError(f"unknown servo family {name!r}; known: {', '.join(FAMILIES)}") from None
 
 
-for _family in (Family("x", X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6),
-                Family("ax", AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6),
+X_BEHAVIOUR = Behaviour(
+    eeprom_rule="torque", shutdown_reg="Shutdown", temp_limit_reg="Temperature_Limit", reverse_reg="Drive_Mode",
+    velocity_mode=1, refuses_goal_outside_limits=True, position_mode=3, profile_velocity_reg="Profile_Velocity",
+    profile_accel_reg="Profile_Acceleration", voltage_alarm_latches=True, signed_current=True,
+    present={"position": "Present_Position", "velocity": "Present_Velocity", "load": "Present_Current",
+             "current": "Present_Current", "voltage": "Present_Input_Voltage", "temperature": "Present_Temperature",
+             "moving": "Moving", "alarms": "Hardware_Error_Status", "registered": "Registered_Instruction"})
+AX_BEHAVIOUR = Behaviour(
+    eeprom_rule="lock", shutdown_reg="Shutdown", temp_limit_reg="Temperature_Limit",
+    limit_regs=("CW_Angle_Limit", "CCW_Angle_Limit"), velocity_mode=None, refuses_goal_outside_limits=True,
+    potentiometer=True, profile_velocity_reg="Moving_Speed", profile_accel_reg=None, goal_velocity_reg="Moving_Speed",
+    present={"position": "Present_Position", "velocity": "Present_Speed", "load": "Present_Load",
+             "voltage": "Present_Voltage", "temperature": "Present_Temperature", "moving": "Moving",
+             "registered": "Registered"})
+
+for _family in (Family("x", X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6, X_BEHAVIOUR),
+                Family("ax", AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6, AX_BEHAVIOUR),
                 Family("sts", STS_SERIES, STS_SIGNED, 40, "little", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6),
-                Family("scs", SCS_SERIES, SCS_SIGNED, 40, "big", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6)):
+                Family("scs", SCS_SERIES, SCS_SIGNED, 40, "big", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6,
+                       Behaviour(velocity_mode=None, potentiometer=True))):
     register_family(_family)
 
 
@@ -365,21 +383,3 @@ def model_by_number(protocol: str, number: int) -> Model:
             return m
     raise UnknownModelError(f"no known {protocol} servo has model number {number}")
 
-
-def encode_signed(value: int, encoding: tuple[str, int], size: int) -> int:
-    """A signed integer -> the unsigned register value (two's complement or sign-magnitude)."""
-    kind, bits = encoding
-    if kind == "twos":
-        return value & ((1 << (8 * size)) - 1)
-    magnitude = min(abs(int(value)), (1 << bits) - 1)
-    return magnitude | (1 << bits) if value < 0 else magnitude
-
-
-def decode_signed(raw: int, encoding: tuple[str, int], size: int) -> int:
-    """The unsigned register value -> a signed integer."""
-    kind, bits = encoding
-    if kind == "twos":
-        width = 8 * size
-        raw &= (1 << width) - 1
-        return raw - (1 << width) if raw >> (width - 1) else raw
-    return -(raw & ((1 << bits) - 1)) if raw & (1 << bits) else raw & ((1 << bits) - 1)

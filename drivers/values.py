@@ -43,16 +43,21 @@ def counts(values, n: int, size: int, signed: tuple[str, int] | None, what: str)
     if kind not in "iu":
         v = v.astype(np.int64)
     out = v.tolist()   # Python ints: the checks and the packing below are cheaper on a list than on an array
-    if signed:
-        kind, bits = signed
-        lo, hi = (-(1 << (8 * size - 1)), (1 << (8 * size - 1)) - 1) if kind == "twos" else (-(1 << bits) + 1,
-                                                                                            (1 << bits) - 1)
-    else:
-        lo, hi = 0, (1 << (8 * size)) - 1
+    lo, hi = value_range(size, signed)
     if min(out) < lo or max(out) > hi:
         bad = next(x for x in out if not lo <= x <= hi)
         raise BusError(f"{what}: value {bad} is outside {lo}..{hi}")
     return out
+
+
+def value_range(size: int, signed: tuple[str, int] | None) -> tuple[int, int]:
+    """The lowest and highest value a register of ``size`` bytes and encoding ``signed`` holds."""
+    if signed is None:
+        return 0, (1 << (8 * size)) - 1
+    kind, bits = signed
+    if kind == "twos":
+        return -(1 << (8 * size - 1)), (1 << (8 * size - 1)) - 1
+    return -(1 << bits) + 1, (1 << bits) - 1
 
 
 def pack(v, size: int, signed: tuple[str, int] | None, byteorder: str) -> np.ndarray:
@@ -95,3 +100,23 @@ def value_dtype(size: int, signed: tuple[str, int] | None, byteorder: str) -> st
     else:
         return None
     return f"{'<' if byteorder == 'little' else '>'}{kind}{size}"
+
+
+# ---- one value (the simulator's servos work a register at a time) ----
+def encode_signed(value: int, encoding: tuple[str, int], size: int) -> int:
+    """A signed integer -> the unsigned register value (two's complement or sign-magnitude)."""
+    kind, bits = encoding
+    if kind == "twos":
+        return value & ((1 << (8 * size)) - 1)
+    magnitude = min(abs(int(value)), (1 << bits) - 1)
+    return magnitude | (1 << bits) if value < 0 else magnitude
+
+
+def decode_signed(raw: int, encoding: tuple[str, int], size: int) -> int:
+    """The unsigned register value -> a signed integer."""
+    kind, bits = encoding
+    if kind == "twos":
+        width = 8 * size
+        raw &= (1 << width) - 1
+        return raw - (1 << width) if raw >> (width - 1) else raw
+    return -(raw & ((1 << bits) - 1)) if raw & (1 << bits) else raw & ((1 << bits) - 1)

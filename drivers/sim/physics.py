@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 import struct
 
+from ..values import value_format, value_range
+
 CONTROL_PERIOD = 1e-3      # s; real servos run their loop at ~1 kHz, so finer updates would show nothing new
 MAX_SUBSTEP = 2e-3         # s; integration step of the trapezoidal profile when a long time has passed ...
 MAX_SUBSTEPS = 200         # ... but no more steps than this per update (long fake-clock jumps stay cheap)
@@ -22,6 +24,8 @@ OVERLOAD_TIME = 1.0        # s of load at or above stall torque before the overl
 
 # A at stall (unverified: datasheet figures, roughly); the rest assume 1.4 A.
 STALL_CURRENT = {"xm430-w350": 2.3, "xm540-w270": 4.4, "xl330-m288": 1.47, "sts3215": 2.7}
+#: the quantities a servo shows in its Present registers (a family's ``behaviour.present`` says where), in order
+PRESENT = ("position", "velocity", "load", "current", "voltage", "temperature", "moving", "alarms", "registered")
 
 
 class ServoPhysics:
@@ -29,13 +33,9 @@ class ServoPhysics:
 
     def _config(self) -> tuple:
         """Settings the physics reads every step, decoded once per change of the control table."""
-        m, u = self.model, self.model.units
-        if self.family == "x":
-            pv, pa = self.get("Profile_Velocity"), self.get("Profile_Acceleration")
-        elif self.family == "ax":
-            pv, pa = self.get("Moving_Speed") & 0x3FF, 0
-        else:
-            pv, pa = abs(self.get("Goal_Velocity")), self.mem[self.a["Acceleration"]]
+        m, u, b = self.model, self.model.units, self.behaviour
+        pv = abs(self.get(b.profile_velocity_reg))   # AX/Feetech: a signed speed register doubles as the cap
+        pa = self.get(b.profile_accel_reg) if b.profile_accel_reg else 0
         vprof = pv * u["velocity"] * self._ticks_per_rad if pv else math.inf
         amax = pa * u["acceleration"] * self._ticks_per_rad if pa and "acceleration" in u else math.inf
         uv = u["voltage"]
@@ -89,7 +89,7 @@ class ServoPhysics:
             self._alarms |= errbits["overheat"]
         if not vmin <= volts <= vmax_lim:
             self._alarms |= errbits["voltage"]
-        elif self.family != "x":
+        elif not self._voltage_latches:
             self._alarms &= ~errbits["voltage"]     # AX/Feetech report the voltage condition while it lasts
         if torque and self._alarms & self._shutdown_mask():
             self.mem[self._torque_addr] = 0
@@ -99,20 +99,16 @@ class ServoPhysics:
     def _wheel(self) -> bool:
         """Velocity control: X Operating Mode 1, Feetech mode 1, AX/SCS with both angle limits 0 (wheel mode)."""
         _, _, lo, hi, mode = self._geo or self._geometry()
-        if self.family in ("x", "sts"):
-            return mode == 1
+        vm = self.behaviour.velocity_mode
+        if vm is not None:
+            return mode == vm
         return lo == 0 and hi == 0
 
     def _spin_goal(self) -> float | None:
         """The commanded shaft speed in ticks/s while in velocity control, else None."""
         if not self._wheel():
             return None
-        if self.family == "x":
-            raw = self.get("Goal_Velocity")
-        elif self.family == "ax":
-            raw = self.get("Moving_Speed")
-        else:
-            raw = self.get("Goal_Velocity")
+        raw = self.get(self.behaviour.goal_velocity_reg)
         return raw * self._vel_unit * (self._geo or self._geometry())[0]
 
     def _spin(self, dt: float, goal: float, amax: float, frac: float) -> None:
@@ -181,6 +177,25 @@ class ServoPhysics:
         else:
             self.shaft, self.vel = self.target - err, err / tau
 
+    def _plan_present(self) -> None:
+        """Where each Present quantity goes (the family's ``behaviour.present``), worked out once: its address, the
+        struct code that packs it in one step (None: sign-magnitude, written through the table), and the range the
+        register holds, which a shown value is clamped to."""
+        fam, u = self.model.family, self.model.units
+        self._voltage_latches = fam.behaviour.voltage_alarm_latches
+        self._shows_load = "load" in u
+        plan = []
+        for quantity, name in fam.behaviour.present.items():
+            r = fam.table.get(name)
+            if r is None or (quantity == "load" and not self._shows_load) or (quantity == "current" and
+                                                                                 not self._current_unit):
+                continue   # this family or model does not show it (XL430 shows load where XM430 shows current)
+            enc = fam.signed.get(name)
+            fmt = value_format(r.size, enc, fam.byteorder)
+            plan.append((PRESENT.index(quantity), name, r.addr, fmt and struct.Struct(fmt).pack_into,
+                         *value_range(r.size, enc)))
+        self._present_plan = tuple(plan)
+
     def _present(self, volts: float | None = None) -> None:
         """Write the Present registers from the physical state."""
         u = self.model.units
@@ -197,33 +212,21 @@ class ServoPhysics:
         if shown == self._shown:
             return
         self._shown = shown
-        if self.family == "x":   # the hot path: X-series addresses are fixed across the family (models.X_SERIES)
-            mem = self.mem
-            struct.pack_into("<i", mem, 132, pos)
-            struct.pack_into("<i", mem, 128, vel)
-            if self._current_unit:
-                cur = round(self.load * self._stall_current / self._current_unit)
-                struct.pack_into("<h", mem, 126, max(-32768, min(32767, cur)))
+        load = max(-1000, min(1000, round(self.load / u["load"]))) if self._shows_load else 0
+        cur = 0
+        if self._current_unit:
+            cur = round(self.load * self._stall_current / self._current_unit)
+            if not self.behaviour.signed_current:
+                cur = abs(cur)
+        values = (pos, vel, load, cur, volt_units, temp, moving, self._alarms, 1 if self.pending else 0)  # PRESENT
+        mem = self.mem
+        for k, name, addr, pack_into, lo, hi in self._present_plan:
+            v = values[k]
+            if v < lo:
+                v = lo
+            elif v > hi:
+                v = hi
+            if pack_into is None:
+                self._put(name, v)
             else:
-                struct.pack_into("<h", mem, 126, max(-1000, min(1000, round(self.load / u["load"]))))
-            struct.pack_into("<H", mem, 144, volt_units)
-            mem[146] = temp
-            mem[122] = moving
-            mem[70] = self._alarms
-            mem[69] = 1 if self.pending else 0
-            return
-        put = self._put
-        load = max(-1000, min(1000, round(self.load / u["load"])))
-        put("Present_Position", max(0, pos))
-        put("Present_Speed" if self.family == "ax" else "Present_Velocity", vel)
-        put("Present_Load", load)
-        if "Present_Current" in self.a:
-            put("Present_Current", round(abs(self.load) * self._stall_current / self._current_unit))
-        put("Present_Voltage", volt_units)
-        put("Present_Temperature", temp)
-        put("Moving", moving)
-        if "Status" in self.a:
-            put("Status", self._alarms)
-        if "Registered" in self.a:
-            put("Registered", 1 if self.pending else 0)
-
+                pack_into(mem, addr, v)

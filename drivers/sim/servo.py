@@ -13,15 +13,10 @@ from __future__ import annotations
 
 import math
 
-from ..models import Model, decode_signed, encode_signed
+from ..models import Model
+from ..protocols import protocol
+from ..values import decode_signed, encode_signed
 from .physics import AMBIENT, CONTROL_PERIOD, STALL_CURRENT, ServoPhysics  # noqa: F401  (CONTROL_PERIOD re-exported)
-
-# Which writes to EEPROM are refused: X series with torque on; AX while Lock is set. Feetech accepts them and keeps
-# them across power cycles only while Lock is 0.
-EEPROM_RULE = {"x": "torque", "ax": "lock", "sts": "volatile_when_locked", "scs": "volatile_when_locked"}
-SHUTDOWN_REG = {"x": "Shutdown", "ax": "Shutdown", "sts": "Unloading_Condition", "scs": "Unloading_Condition"}
-TEMP_LIMIT_REG = {"x": "Temperature_Limit", "ax": "Temperature_Limit", "sts": "Max_Temperature_Limit",
-                  "scs": "Max_Temperature_Limit"}
 
 OK, ACCESS, RANGE, LIMIT = None, "access", "range", "limit"   # outcomes of a write, mapped to error bytes by engines
 
@@ -72,9 +67,16 @@ class SimServo(ServoPhysics):
         self.persisted = bytearray(defaults[:fam.eeprom_end])
         self.mem = bytearray(defaults)
         self.eeprom_end = fam.eeprom_end
-        self.eeprom_rule = EEPROM_RULE[fam.name]
-        self.shutdown_reg = SHUTDOWN_REG[fam.name]
-        self.temp_limit_reg = TEMP_LIMIT_REG[fam.name]
+        b = self.behaviour = fam.behaviour     # the family's rules as data (drivers.behaviour)
+        self.eeprom_rule = b.eeprom_rule
+        self.shutdown_reg = b.shutdown_reg
+        self.temp_limit_reg = b.temp_limit_reg
+        # +1: the reading adds Homing_Offset (and Drive_Mode mirrors it), -1: it subtracts it, wrapping over the
+        # encoder's range; None: no homing register (drivers.protocols)
+        self.homing_sign = protocol(model.protocol).homing_sign
+        self._refuses_goals = b.refuses_goal_outside_limits
+        goal_enc = fam.signed.get("Goal_Position")
+        self._goal_signed = goal_enc is not None and goal_enc[0] == "twos"
         self.errbits = fam.hw_errors
         self.hand: float | None = None       # rad; where a hand holds the horn while torque is off
         self.external_torque = 0.0           # N·m applied to the horn (gravity, a hand, an obstacle)
@@ -85,9 +87,10 @@ class SimServo(ServoPhysics):
         self._current_unit = model.units.get("current", 0.0)
         self._stall_current = STALL_CURRENT.get(model.name, 1.4)
         self._stall_per_volt = model.stall_torque / model.nominal_voltage
-        self._clamped = fam.name in ("ax", "scs")   # potentiometer servos: the shaft stops at the ends of travel
+        self._clamped = b.potentiometer      # potentiometer servos: the shaft stops at the ends of travel
         self.shaft = float(model.center)
         self._cfg = self._geo = self._shown = None
+        self._plan_present()
         self.power_on()
 
     # --- registers ------------------------------------------------------------------------------------------------
@@ -191,24 +194,26 @@ class SimServo(ServoPhysics):
 
     def _write_goal(self, data: bytes) -> str | None:
         """A whole Goal Position, which every sync write of a control loop sends: checked and applied, nothing else."""
-        fam = self.family
-        if fam == "x" or fam == "ax":   # what _check_goal does, for this one case without building a probe
-            _, _, lo, hi, mode = self._geo or self._geometry()
-            if fam == "x":
-                if mode == 3 and not lo <= int.from_bytes(data, "little", signed=True) <= hi:
-                    return LIMIT
-            elif (lo or hi) and not lo <= int.from_bytes(data, "little") <= hi:
-                return LIMIT
+        if self._refuses_goals and self._goal_refused(data):
+            return LIMIT
         ga = self._goal_addr
         self.mem[ga:ga + self._goal_size] = data
         if self.mem[self._torque_addr]:
             self.target = self._goal_to_shaft(int.from_bytes(data, self.model.family.byteorder,
-                                                             signed=self.family == "x"))
+                                                             signed=self._goal_signed))
         return OK
+
+    def _goal_refused(self, goal: bytes) -> bool:
+        """Whether a servo that refuses goals outside its limits (X in position mode, AX) refuses this one."""
+        _, _, lo, hi, mode = self._geo or self._geometry()
+        pm = self.behaviour.position_mode
+        if not (mode == pm if pm is not None else (lo or hi)):
+            return False
+        return not lo <= int.from_bytes(goal, self.model.family.byteorder, signed=self._goal_signed) <= hi
 
     def _check_goal(self, addr: int, data: bytes) -> str | None:
         """X series in position mode and AX refuse a goal outside the position limits (Data Limit / Angle error)."""
-        if self.family != "x" and self.family != "ax":
+        if not self.behaviour.refuses_goal_outside_limits:
             return None
         r = self._regs["Goal_Position"]
         if addr == r.addr and len(data) == r.size:
@@ -217,24 +222,14 @@ class SimServo(ServoPhysics):
             probe = bytearray(self.mem[r.addr:r.addr + r.size])
             lo, hi = max(addr, r.addr), min(addr + len(data), r.addr + r.size)
             probe[lo - r.addr:hi - r.addr] = data[lo - addr:hi - addr]
-        _, _, lo, hi, mode = self._geo or self._geometry()
-        if self.family == "x":
-            if mode != 3:
-                return None
-            goal = int.from_bytes(probe, "little", signed=True)
-            return LIMIT if not lo <= goal <= hi else None
-        goal = int.from_bytes(probe, "little")
-        return LIMIT if (lo or hi) and not lo <= goal <= hi else None
+        return LIMIT if self._goal_refused(bytes(probe)) else None
 
     def _geometry(self) -> tuple:
         """(direction, homing offset, lower limit, upper limit, operating mode), decoded once per table change."""
-        fam = self.family
-        direction = -1.0 if fam == "x" and self.mem[self.a["Drive_Mode"]] & 1 else 1.0
+        b = self.behaviour
+        direction = -1.0 if b.reverse_reg is not None and self.mem[self.a[b.reverse_reg]] & 1 else 1.0
         offset = self.get("Homing_Offset") if "Homing_Offset" in self.a else 0
-        if fam == "ax":
-            lo, hi = self.get("CW_Angle_Limit"), self.get("CCW_Angle_Limit")
-        else:
-            lo, hi = self.get("Min_Position_Limit"), self.get("Max_Position_Limit")
+        lo, hi = (self.get(name) for name in b.limit_regs)
         mode = self.mem[self.a["Operating_Mode"]] if "Operating_Mode" in self.a else 0
         self._geo = (direction, offset, lo, hi, mode)
         return self._geo
@@ -251,11 +246,10 @@ class SimServo(ServoPhysics):
         self.pending = None
         self.vel = 0.0
         self.load = 0.0
-        span = self.model.max_tick + 1
-        if self.family in ("sts", "scs", "x"):
-            self.shaft = self.shaft % self.model.ticks_per_rev if self.family != "scs" else self.shaft
-        if self.family in ("ax", "scs"):
-            self.shaft = min(max(self.shaft, 0.0), span - 1.0)
+        if self._clamped:
+            self.shaft = min(max(self.shaft, 0.0), float(self.model.max_tick))
+        else:   # a magnetic encoder comes up somewhere within one turn
+            self.shaft = self.shaft % self.model.ticks_per_rev
         self.target = self.shaft
         self.last = self.clock()
         self._present()
@@ -280,21 +274,21 @@ class SimServo(ServoPhysics):
     def present_ticks(self) -> float:
         """Present Position as the servo reports it (homing offset and direction applied), float ticks."""
         c = self.model.center
-        if self.family == "x":   # reverse drive mode mirrors about the centre tick, so 0 rad stays 0 rad
+        if self.homing_sign == 1:   # reverse drive mode mirrors about the centre tick, so 0 rad stays 0 rad
             return self._direction() * (self.shaft - c) + c + self._offset()
-        if self.family == "sts":
-            return (self.shaft - self._offset()) % 4096
+        if self.homing_sign == -1:
+            return (self.shaft - self._offset()) % (self.model.max_tick + 1)
         return self.shaft
 
     def _goal_to_shaft(self, goal: int) -> float:
         direction, offset, lo, hi, _ = self._geo or self._geometry()
-        if self.family == "x":
+        if self.homing_sign == 1:
             c = self.model.center
             return direction * (goal - offset - c) + c
-        if self.family == "sts":
+        if self.homing_sign == -1:
             if lo or hi:   # both 0 turns limits off (wheel/multi-turn setups)
                 goal = min(max(goal, lo), hi)
-            return float((goal + offset) % 4096)
+            return float((goal + offset) % (self.model.max_tick + 1))
         return float(min(max(goal, lo), hi) if (lo or hi) else goal)
 
     def _retarget(self) -> None:
