@@ -273,7 +273,8 @@ class Model:
 
     ``ticks_per_rev`` and ``center`` map ticks to radians (0 rad = ``center``); ``min_tick``/``max_tick`` is the
     encoder's reported range in position mode. ``stall_torque`` (N·m) and ``no_load_speed`` (rad/s) are at
-    ``nominal_voltage`` (V) and drive the simulated physics.
+    ``nominal_voltage`` (V) and drive the simulated physics, with ``stall_current`` (A at stall; unverified:
+    datasheet figures, roughly).
     """
     name: str
     model_number: int
@@ -287,6 +288,7 @@ class Model:
     no_load_speed: float
     nominal_voltage: float
     defaults: dict[str, int] = field(default_factory=dict)
+    stall_current: float = 1.4
 
     @property
     def protocol(self) -> str:
@@ -323,14 +325,15 @@ class Model:
         return rad * (self.ticks_per_rev / (2.0 * math.pi)) + self.center
 
 
-def _x(name, number, stall, rpm, volts, current_unit, **defaults):
+def _x(name, number, stall, rpm, volts, current_unit, amps=1.4, **defaults):
     units = {"position": 2 * math.pi / 4096, "velocity": 0.229 * RPM, "acceleration": 214.577 * 2 * math.pi / 3600,
              "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6}
     if current_unit:
         units["current"] = current_unit
     else:
         units["load"] = 0.001  # XL430 reports Present Load in 0.1 % of stall torque at address 126
-    return Model(name, number, FAMILIES["x"], 4096, 2048, 0, 4095, units, stall, rpm * RPM, volts, defaults)
+    return Model(name, number, FAMILIES["x"], 4096, 2048, 0, 4095, units, stall, rpm * RPM, volts, defaults,
+                 amps)
 
 
 MODELS: dict[str, Model] = {}
@@ -345,11 +348,11 @@ def register_model(model: Model) -> Model:
 for _model in [
     _x("xl430-w250", 1060, 1.5, 61.0, 12.0, None, Temperature_Limit=72, Max_Voltage_Limit=140, Min_Voltage_Limit=60,
        Velocity_Limit=265),
-    _x("xm430-w350", 1020, 4.1, 46.0, 12.0, 2.69e-3, Temperature_Limit=80, Max_Voltage_Limit=160,
+    _x("xm430-w350", 1020, 4.1, 46.0, 12.0, 2.69e-3, 2.3, Temperature_Limit=80, Max_Voltage_Limit=160,
        Min_Voltage_Limit=95, Current_Limit=1193, Velocity_Limit=200),
-    _x("xm540-w270", 1120, 10.6, 39.0, 12.0, 2.69e-3, Temperature_Limit=80, Max_Voltage_Limit=160,
+    _x("xm540-w270", 1120, 10.6, 39.0, 12.0, 2.69e-3, 4.4, Temperature_Limit=80, Max_Voltage_Limit=160,
        Min_Voltage_Limit=95, Current_Limit=2047, Velocity_Limit=167),
-    _x("xl330-m288", 1200, 0.52, 103.0, 5.0, 1.0e-3, Temperature_Limit=70, Max_Voltage_Limit=70,
+    _x("xl330-m288", 1200, 0.52, 103.0, 5.0, 1.0e-3, 1.47, Temperature_Limit=70, Max_Voltage_Limit=70,
        Min_Voltage_Limit=35, Current_Limit=1750, Velocity_Limit=445),
     Model("ax-12a", 12, FAMILIES["ax"], 1024 * 360 / 300, 512, 0, 1023,
           {"position": (300 / 1024) * math.pi / 180, "velocity": 0.111 * RPM, "load": 1 / 1023, "voltage": 0.1,
@@ -358,7 +361,7 @@ for _model in [
     Model("sts3215", 777, FAMILIES["sts"], 4096, 2048, 0, 4095,
           {"position": 2 * math.pi / 4096, "velocity": 2 * math.pi / 4096, "acceleration": 100 * 2 * math.pi / 4096,
            "current": 6.5e-3, "load": 0.001, "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6},
-          1.9, 45.0 * RPM, 7.4),
+          1.9, 45.0 * RPM, 7.4, stall_current=2.7),
     # SCS0009: 1024 steps over 300 degrees (unverified), big-endian.
     Model("scs0009", 1284, FAMILIES["scs"], 1024 * 360 / 300, 512, 0, 1023,
           {"position": (300 / 1024) * math.pi / 180, "velocity": (300 / 1024) * math.pi / 180, "load": 0.001,

@@ -16,7 +16,6 @@ PING, READ, WRITE, REG_WRITE, ACTION, SYNC_READ, SYNC_WRITE, RESET = 0x01, 0x02,
 INSTRUCTIONS = (PING, READ, WRITE, REG_WRITE, ACTION, SYNC_READ, SYNC_WRITE, RESET)
 ERR_VOLTAGE, ERR_ANGLE, ERR_OVERHEAT, ERR_CURRENT, ERR_OVERLOAD = 0x01, 0x02, 0x04, 0x08, 0x20
 NAME = "Feetech"
-BYTEORDER = {"feetech-sts": "little", "feetech-scs": "big"}
 
 
 def encode_instruction(dev_id: int, instruction: int, params: bytes = b"") -> bytes:

@@ -22,8 +22,6 @@ THERMAL_TAU = 60.0         # s; winding-to-ambient time constant (unverified)
 THERMAL_RISE = 70.0        # degC above ambient at sustained stall torque (unverified; enough to trip 70-80 degC limits)
 OVERLOAD_TIME = 1.0        # s of load at or above stall torque before the overload alarm (X-series behaviour)
 
-# A at stall (unverified: datasheet figures, roughly); the rest assume 1.4 A.
-STALL_CURRENT = {"xm430-w350": 2.3, "xm540-w270": 4.4, "xl330-m288": 1.47, "sts3215": 2.7}
 #: the quantities a servo shows in its Present registers (a family's ``behaviour.present`` says where), in order
 PRESENT = ("position", "velocity", "load", "current", "voltage", "temperature", "moving", "alarms", "registered")
 

@@ -16,7 +16,7 @@ import math
 from ..models import Model
 from ..protocols import protocol
 from ..values import decode_signed, encode_signed
-from .physics import AMBIENT, CONTROL_PERIOD, STALL_CURRENT, ServoPhysics  # noqa: F401  (CONTROL_PERIOD re-exported)
+from .physics import AMBIENT, CONTROL_PERIOD, ServoPhysics  # noqa: F401  (CONTROL_PERIOD re-exported)
 
 OK, ACCESS, RANGE, LIMIT = None, "access", "range", "limit"   # outcomes of a write, mapped to error bytes by engines
 
@@ -85,7 +85,7 @@ class SimServo(ServoPhysics):
         self._ticks_per_rad = model.ticks_per_rev / (2 * math.pi)
         self._vel_unit = model.units["velocity"] * self._ticks_per_rad          # ticks/s per velocity count
         self._current_unit = model.units.get("current", 0.0)
-        self._stall_current = STALL_CURRENT.get(model.name, 1.4)
+        self._stall_current = model.stall_current
         self._stall_per_volt = model.stall_torque / model.nominal_voltage
         self._clamped = b.potentiometer      # potentiometer servos: the shaft stops at the ends of travel
         self.shaft = float(model.center)
