@@ -1,6 +1,8 @@
 """Servo models as data: one control table per family, and a registry of models by the name users know.
 
-Adding a servo model is adding a :class:`Model` row (and, for a new family, a table), not a branch in code.
+Adding a servo model is adding a :class:`Model` row (:func:`register_model`; for a new family, a table and
+:func:`register_family`), not a branch in code. Which protocol speaks which family is the protocol table's
+(:mod:`drivers.protocols`).
 Each register is ``Reg(addr, size, access, default)``; ``access`` is ``"R"`` (read-only) or ``"RW"``.
 Everything below ``Model.eeprom_end`` is EEPROM (persists across power cycles; Dynamixel refuses writes to it with
 torque on, Feetech keeps them only while Lock is 0); everything from it on is RAM (reset at power-on).
@@ -18,6 +20,8 @@ from dataclasses import dataclass, field
 from typing import NamedTuple
 
 from .errors import BusError
+from . import protocols
+from .behaviour import Behaviour
 
 
 class UnknownModelError(BusError):
@@ -208,7 +212,6 @@ FEETECH_HW_ERRORS = {"voltage": 0x01, "angle": 0x02, "overheat": 0x04, "current"
 class Family:
     """Addresses and encodings shared by every model of one series."""
     name: str
-    protocols: tuple[str, ...]
     table: dict[str, Reg]
     signed: dict[str, tuple[str, int]]
     eeprom_end: int
@@ -216,15 +219,52 @@ class Family:
     baud: dict[int, int]              # Baud_Rate register value -> bits/s
     hw_errors: dict[str, int]         # condition -> error bit
     return_delay_unit: float          # s per Return_Delay_Time count
+    behaviour: Behaviour = Behaviour()   # what the servos do beyond the table (read by the simulator)
+
+    @property
+    def protocols(self) -> tuple[str, ...]:
+        """The protocols whose rows (:mod:`drivers.protocols`) speak this family."""
+        return tuple(n for n, row in protocols.PROTOCOLS.items() if row.family == self.name)
 
 
-FAMILIES = {
-    "x": Family("x", ("dynamixel2",), X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6),
-    "ax": Family("ax", ("dynamixel1",), AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6),
-    "sts": Family("sts", ("feetech-sts",), STS_SERIES, STS_SIGNED, 40, "little", FEETECH_BAUD, FEETECH_HW_ERRORS,
-                  2e-6),
-    "scs": Family("scs", ("feetech-scs",), SCS_SERIES, SCS_SIGNED, 40, "big", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6),
-}
+FAMILIES: dict[str, Family] = {}
+
+
+def register_family(family: Family) -> Family:
+    """Add (or replace) a servo family, by its name."""
+    FAMILIES[family.name] = family
+    return family
+
+
+def get_family(name: str) -> Family:
+    """The family called ``name``; one-line error listing the known ones."""
+    try:
+        return FAMILIES[name]
+    except KeyError:
+        raise UnknownModelError(f"unknown servo family {name!r}; known: {', '.join(FAMILIES)}") from None
+
+
+X_BEHAVIOUR = Behaviour(
+    eeprom_rule="torque", shutdown_reg="Shutdown", temp_limit_reg="Temperature_Limit", reverse_reg="Drive_Mode",
+    velocity_mode=1, refuses_goal_outside_limits=True, position_mode=3, profile_velocity_reg="Profile_Velocity",
+    profile_accel_reg="Profile_Acceleration", voltage_alarm_latches=True, signed_current=True,
+    present={"position": "Present_Position", "velocity": "Present_Velocity", "load": "Present_Current",
+             "current": "Present_Current", "voltage": "Present_Input_Voltage", "temperature": "Present_Temperature",
+             "moving": "Moving", "alarms": "Hardware_Error_Status", "registered": "Registered_Instruction"})
+AX_BEHAVIOUR = Behaviour(
+    eeprom_rule="lock", shutdown_reg="Shutdown", temp_limit_reg="Temperature_Limit",
+    limit_regs=("CW_Angle_Limit", "CCW_Angle_Limit"), velocity_mode=None, refuses_goal_outside_limits=True,
+    potentiometer=True, profile_velocity_reg="Moving_Speed", profile_accel_reg=None, goal_velocity_reg="Moving_Speed",
+    present={"position": "Present_Position", "velocity": "Present_Speed", "load": "Present_Load",
+             "voltage": "Present_Voltage", "temperature": "Present_Temperature", "moving": "Moving",
+             "registered": "Registered"})
+
+for _family in (Family("x", X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6, X_BEHAVIOUR),
+                Family("ax", AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6, AX_BEHAVIOUR),
+                Family("sts", STS_SERIES, STS_SIGNED, 40, "little", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6),
+                Family("scs", SCS_SERIES, SCS_SIGNED, 40, "big", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6,
+                       Behaviour(velocity_mode=None, potentiometer=True))):
+    register_family(_family)
 
 
 @dataclass(frozen=True)
@@ -233,7 +273,8 @@ class Model:
 
     ``ticks_per_rev`` and ``center`` map ticks to radians (0 rad = ``center``); ``min_tick``/``max_tick`` is the
     encoder's reported range in position mode. ``stall_torque`` (N·m) and ``no_load_speed`` (rad/s) are at
-    ``nominal_voltage`` (V) and drive the simulated physics.
+    ``nominal_voltage`` (V) and drive the simulated physics, with ``stall_current`` (A at stall; unverified:
+    datasheet figures, roughly).
     """
     name: str
     model_number: int
@@ -247,6 +288,7 @@ class Model:
     no_load_speed: float
     nominal_voltage: float
     defaults: dict[str, int] = field(default_factory=dict)
+    stall_current: float = 1.4
 
     @property
     def protocol(self) -> str:
@@ -283,24 +325,34 @@ class Model:
         return rad * (self.ticks_per_rev / (2.0 * math.pi)) + self.center
 
 
-def _x(name, number, stall, rpm, volts, current_unit, **defaults):
+def _x(name, number, stall, rpm, volts, current_unit, amps=1.4, **defaults):
     units = {"position": 2 * math.pi / 4096, "velocity": 0.229 * RPM, "acceleration": 214.577 * 2 * math.pi / 3600,
              "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6}
     if current_unit:
         units["current"] = current_unit
     else:
         units["load"] = 0.001  # XL430 reports Present Load in 0.1 % of stall torque at address 126
-    return Model(name, number, FAMILIES["x"], 4096, 2048, 0, 4095, units, stall, rpm * RPM, volts, defaults)
+    return Model(name, number, FAMILIES["x"], 4096, 2048, 0, 4095, units, stall, rpm * RPM, volts, defaults,
+                 amps)
 
 
-_MODELS = [
+MODELS: dict[str, Model] = {}
+
+
+def register_model(model: Model) -> Model:
+    """Add (or replace) a servo model, by its name (lower case, ``-`` for ``_``) as :func:`get_model` finds it."""
+    MODELS[model.name.lower().replace("_", "-")] = model
+    return model
+
+
+for _model in [
     _x("xl430-w250", 1060, 1.5, 61.0, 12.0, None, Temperature_Limit=72, Max_Voltage_Limit=140, Min_Voltage_Limit=60,
        Velocity_Limit=265),
-    _x("xm430-w350", 1020, 4.1, 46.0, 12.0, 2.69e-3, Temperature_Limit=80, Max_Voltage_Limit=160,
+    _x("xm430-w350", 1020, 4.1, 46.0, 12.0, 2.69e-3, 2.3, Temperature_Limit=80, Max_Voltage_Limit=160,
        Min_Voltage_Limit=95, Current_Limit=1193, Velocity_Limit=200),
-    _x("xm540-w270", 1120, 10.6, 39.0, 12.0, 2.69e-3, Temperature_Limit=80, Max_Voltage_Limit=160,
+    _x("xm540-w270", 1120, 10.6, 39.0, 12.0, 2.69e-3, 4.4, Temperature_Limit=80, Max_Voltage_Limit=160,
        Min_Voltage_Limit=95, Current_Limit=2047, Velocity_Limit=167),
-    _x("xl330-m288", 1200, 0.52, 103.0, 5.0, 1.0e-3, Temperature_Limit=70, Max_Voltage_Limit=70,
+    _x("xl330-m288", 1200, 0.52, 103.0, 5.0, 1.0e-3, 1.47, Temperature_Limit=70, Max_Voltage_Limit=70,
        Min_Voltage_Limit=35, Current_Limit=1750, Velocity_Limit=445),
     Model("ax-12a", 12, FAMILIES["ax"], 1024 * 360 / 300, 512, 0, 1023,
           {"position": (300 / 1024) * math.pi / 180, "velocity": 0.111 * RPM, "load": 1 / 1023, "voltage": 0.1,
@@ -309,14 +361,13 @@ _MODELS = [
     Model("sts3215", 777, FAMILIES["sts"], 4096, 2048, 0, 4095,
           {"position": 2 * math.pi / 4096, "velocity": 2 * math.pi / 4096, "acceleration": 100 * 2 * math.pi / 4096,
            "current": 6.5e-3, "load": 0.001, "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6},
-          1.9, 45.0 * RPM, 7.4),
+          1.9, 45.0 * RPM, 7.4, stall_current=2.7),
     # SCS0009: 1024 steps over 300 degrees (unverified), big-endian.
     Model("scs0009", 1284, FAMILIES["scs"], 1024 * 360 / 300, 512, 0, 1023,
           {"position": (300 / 1024) * math.pi / 180, "velocity": (300 / 1024) * math.pi / 180, "load": 0.001,
            "voltage": 0.1, "temperature": 1.0, "return_delay": 2e-6}, 0.23, 100.0 * RPM, 6.0),
-]
-MODELS: dict[str, Model] = {m.name: m for m in _MODELS}
-PROTOCOLS = ("dynamixel2", "dynamixel1", "feetech-sts", "feetech-scs")
+]:
+    register_model(_model)
 
 
 def get_model(name: str) -> Model:
@@ -329,26 +380,9 @@ def get_model(name: str) -> Model:
 
 def model_by_number(protocol: str, number: int) -> Model:
     """The model a ping answered with ``number`` on ``protocol``."""
-    for m in _MODELS:
-        if m.model_number == number and protocol in m.family.protocols:
+    family = protocols.protocol(protocol).family
+    for m in MODELS.values():
+        if m.model_number == number and m.family.name == family:
             return m
     raise UnknownModelError(f"no known {protocol} servo has model number {number}")
 
-
-def encode_signed(value: int, encoding: tuple[str, int], size: int) -> int:
-    """A signed integer -> the unsigned register value (two's complement or sign-magnitude)."""
-    kind, bits = encoding
-    if kind == "twos":
-        return value & ((1 << (8 * size)) - 1)
-    magnitude = min(abs(int(value)), (1 << bits) - 1)
-    return magnitude | (1 << bits) if value < 0 else magnitude
-
-
-def decode_signed(raw: int, encoding: tuple[str, int], size: int) -> int:
-    """The unsigned register value -> a signed integer."""
-    kind, bits = encoding
-    if kind == "twos":
-        width = 8 * size
-        raw &= (1 << width) - 1
-        return raw - (1 << width) if raw >> (width - 1) else raw
-    return -(raw & ((1 << bits) - 1)) if raw & (1 << bits) else raw & ((1 << bits) - 1)

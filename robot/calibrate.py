@@ -20,18 +20,19 @@ from drivers.calibration import JointCalibration, capture_range, centre_seam
 from .calibration import read_calibration, read_lerobot_json, write_calibration, write_lerobot_json
 from .errors import RobotError
 from .profile import Profile
-from .serial_group import HOMING_SIGN, SerialGroup, default_calibration
+from drivers.protocols import PROTOCOLS
+
+from .serial_group import SerialGroup, default_calibration, homing_sign
 
 Say = Callable[[str], None]
 NextLine = Callable[[float], "str | None"]
 
 
-def serial_buses(profile: Profile, bus_name: str | None = None, protocols=tuple(HOMING_SIGN) + ("dynamixel1",
-                                                                                               "feetech-scs")):
+def serial_buses(profile: Profile, bus_name: str | None = None):
     """(spec, [actuators]) per serial bus of the profile that calibration works on."""
     out = []
     for name, spec in profile.buses.items():
-        if (bus_name and name != bus_name) or spec.protocol not in protocols:
+        if (bus_name and name != bus_name) or spec.protocol not in PROTOCOLS:
             continue
         acts = [a for a in profile.actuators if a.bus == name]
         if acts:
@@ -44,7 +45,7 @@ def serial_buses(profile: Profile, bus_name: str | None = None, protocols=tuple(
 
 def zero_homing(bus: Bus, acts) -> None:
     """Homing_Offset 0 (torque off) so capture sees the encoders' own readings."""
-    if HOMING_SIGN.get(bus.protocol) is None:
+    if homing_sign(bus.protocol) is None:
         return
     ids = [a.id for a in acts]
     bus.torque(ids, False)
@@ -114,7 +115,7 @@ def capture(group: SerialGroup, acts, old: dict, say: Say, next_line: NextLine,
             break
     lo, hi = capture_range(np.array(samples), wraps)
     out = {}
-    sign = HOMING_SIGN.get(proto)
+    sign = homing_sign(proto)
     for k, a in enumerate(acts):
         d = defaults[k]
         c = JointCalibration(zero=int(zero[k]), direction=int(direction[k]), range_min=int(lo[k]), range_max=int(hi[k]),

@@ -15,13 +15,17 @@ import numpy as np
 from drivers import Bus, BusError, NoReply
 from drivers.calibration import CalibrationTable, JointCalibration
 from drivers.models import get_model
+from drivers.protocols import protocol
 
 from .actuator import SAFE_STATES, ActuatorGroup, ActuatorState
 from .errors import ActuatorFault, RobotError
 from .limits import Limits
 
-# Sign of Homing_Offset in the reading: Dynamixel X adds it (reading = actual + offset), Feetech STS subtracts it.
-HOMING_SIGN = {"dynamixel2": 1, "feetech-sts": -1}
+
+
+def homing_sign(protocol_name: str) -> int | None:
+    """Sign of Homing_Offset in the reading (Dynamixel X adds it, Feetech STS subtracts it; None: no such register)."""
+    return protocol(protocol_name).homing_sign
 
 
 @dataclass
@@ -36,20 +40,13 @@ class Joint:
     model: str = ""
 
 
-def default_calibration(protocol: str, model: str = "") -> JointCalibration:
-    """Uncalibrated: 0 rad at the model's centre tick, direction +1, the encoder's whole range."""
-    if model:
-        m = get_model(model)
-        wraps = int(m.ticks_per_rev) if m.ticks_per_rev == int(m.ticks_per_rev) else 0
-        return JointCalibration(zero=m.center, range_min=m.min_tick, range_max=m.max_tick,
-                                ticks_per_rev=float(m.ticks_per_rev), wraps_at=wraps)
-    if protocol in ("dynamixel1", "feetech-scs"):  # 1024 ticks over 300 degrees, no wrap (a dead band instead)
-        return JointCalibration(zero=512, range_min=0, range_max=1023, ticks_per_rev=1228.8, wraps_at=0)
-    return JointCalibration(zero=2048)
-
-
-def _first(table, *names: str) -> str | None:
-    return next((n for n in names if n in table), None)
+def default_calibration(protocol_name: str, model: str = "") -> JointCalibration:
+    """Uncalibrated: 0 rad at the model's centre tick, direction +1, the encoder's whole range (the protocol's
+    default model where the profile names none)."""
+    m = get_model(model or protocol(protocol_name).default_model)
+    wraps = int(m.ticks_per_rev) if m.ticks_per_rev == int(m.ticks_per_rev) else 0   # a dead band: never wraps
+    return JointCalibration(zero=m.center, range_min=m.min_tick, range_max=m.max_tick,
+                            ticks_per_rev=float(m.ticks_per_rev), wraps_at=wraps)
 
 
 WATCHDOG_UNIT = 0.02   # s per count of Dynamixel's Bus_Watchdog
@@ -139,24 +136,26 @@ class SerialGroup(ActuatorGroup):
         """Every Present_* register the servos have, in SI units (one group read each)."""
         t = self.limits.clock()
         table = self.bus.family.table
+        present = self.bus.family.behaviour.present
         state = ActuatorState.unknown(len(self.ids), self.read(), t)
-        models = [get_model(j.model) if j.model else None for j in self.joints]
+        models = [get_model(j.model or protocol(self.bus.protocol).default_model) for j in self.joints]
 
-        def per_servo(name, unit):
-            raw = self.bus.sync_read(self.ids, name).astype(float)
-            scale = np.array([m.units.get(unit, np.nan) if m else np.nan for m in models])
-            return raw * scale
+        def per_servo(quantity, unit):
+            raw = self.bus.sync_read(self.ids, present[quantity]).astype(float)
+            return raw * np.array([m.units.get(unit, np.nan) for m in models])
 
-        if (v := _first(table, "Present_Velocity", "Present_Speed")):
-            state.velocity = per_servo(v, "velocity") * self.table.direction
-        if "Present_Load" in table or any(m and "load" in m.units for m in models):
-            name = _first(table, "Present_Load", "Present_Current")
-            stall = np.array([m.stall_torque if m else np.nan for m in models])
-            state.effort = per_servo(name, "load") * stall * self.table.direction
-        if (v := _first(table, "Present_Input_Voltage", "Present_Voltage")):
-            state.voltage = per_servo(v, "voltage")
-        if "Present_Temperature" in table:
-            state.temperature = per_servo("Present_Temperature", "temperature")
+        def has(quantity):
+            return present.get(quantity) in table
+
+        if has("velocity"):
+            state.velocity = per_servo("velocity", "velocity") * self.table.direction
+        if has("load") and all("load" in m.units for m in models):
+            stall = np.array([m.stall_torque for m in models])
+            state.effort = per_servo("load", "load") * stall * self.table.direction
+        if has("voltage"):
+            state.voltage = per_servo("voltage", "voltage")
+        if has("temperature"):
+            state.temperature = per_servo("temperature", "temperature")
         if "Hardware_Error_Status" in table:
             state.error = self.bus.sync_read(self.ids, "Hardware_Error_Status").astype(np.int64)
         else:
@@ -167,7 +166,7 @@ class SerialGroup(ActuatorGroup):
     # -- torque
     def apply_homing(self) -> list[str]:
         """Write each calibration's Homing_Offset where the servo holds another (e.g. after a swap; torque off)."""
-        if HOMING_SIGN.get(self.bus.protocol) is None:
+        if homing_sign(self.bus.protocol) is None:
             return []
         changed = []
         want = np.array([c.homing_offset for c in self.table.cals])
@@ -237,25 +236,28 @@ class SerialGroup(ActuatorGroup):
         limits as its position limits where the travel does not cross the encoder seam. Torque must be off.
         Returns what was set, for the log."""
         table = self.bus.family.table
+        behaviour = self.bus.family.behaviour
         done = []
-        models = [get_model(j.model) if j.model else None for j in self.joints]
-        vel_reg = "Profile_Velocity" if "Profile_Velocity" in table else (
-            "Goal_Velocity" if "Goal_Velocity" in table and "Lock" in table else None)
-        if vel_reg and all(m is not None and "velocity" in m.units for m in models):
+        models = [get_model(j.model or protocol(self.bus.protocol).default_model) for j in self.joints]
+        vel_reg = behaviour.profile_velocity_reg if behaviour.profile_velocity_reg in table else None
+        if vel_reg and all("velocity" in m.units for m in models):
             units = np.array([m.units["velocity"] for m in models])
             counts = np.maximum(1, np.floor(self.limits.max_velocity / units)).astype(np.int64)
-            self.bus.sync_write(self.ids, vel_reg, np.minimum(counts, (1 << (8 * min(table[vel_reg].size, 2) - 1)) - 1))
+            top = (1 << (8 * min(table[vel_reg].size, 2) - 1)) - 1   # fits a signed or sign-magnitude field
+            self.bus.sync_write(self.ids, vel_reg, np.minimum(counts, top))
             done.append(vel_reg)
-        if "Min_Position_Limit" in table and "Max_Position_Limit" in table:
+        lo_reg, hi_reg = behaviour.limit_regs
+        if lo_reg in table and hi_reg in table:
             lo = self.table.to_ticks(self.limits.lower)
             hi = self.table.to_ticks(self.limits.upper)
             lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
             # a travel across the seam (or a reversed one that wraps) cannot be one min..max interval
-            ok = [not c.crosses_seam and (not c.wraps_at or (0 <= a <= b < c.wraps_at))
+            # (and limits both 0 would put an AX or SCS servo in wheel mode)
+            ok = [not c.crosses_seam and a < b and (not c.wraps_at or (0 <= a < b < c.wraps_at))
                   for c, a, b in zip(self.table.cals, lo, hi)]
             # EEPROM wears: write only where the servo holds other values
-            have_lo = self.bus.sync_read(self.ids, "Min_Position_Limit")
-            have_hi = self.bus.sync_read(self.ids, "Max_Position_Limit")
+            have_lo = self.bus.sync_read(self.ids, lo_reg)
+            have_hi = self.bus.sync_read(self.ids, hi_reg)
             ok = [k and (a != x or b != y) for k, a, b, x, y in zip(ok, lo, hi, have_lo, have_hi)]
             ids = [i for i, k in zip(self.ids, ok) if k]
             if ids:
@@ -264,8 +266,8 @@ class SerialGroup(ActuatorGroup):
                 unlock = "Lock" in table
                 if unlock:
                     self.bus.sync_write(ids, "Lock", 0)
-                self.bus.sync_write(ids, "Min_Position_Limit", lo_ok)
-                self.bus.sync_write(ids, "Max_Position_Limit", hi_ok)
+                self.bus.sync_write(ids, lo_reg, lo_ok)
+                self.bus.sync_write(ids, hi_reg, hi_ok)
                 if unlock:
                     self.bus.sync_write(ids, "Lock", 1)
                 done.append("position limits")

@@ -54,3 +54,40 @@ def test_every_import_points_the_right_way():
             if top in ROOMS and top != room and top not in ALLOWED[room]:
                 wrong.append(f"{path.relative_to(ROOT)}:{line}: {room} imports {mod}")
     assert not wrong, "imports pointing the wrong way:\n" + "\n".join(sorted(set(wrong)))
+
+
+def test_no_package_imports_itself_in_a_loop():
+    modules = {_module_name(p): p for _, p in _sources()}
+    graph = {m: set() for m in modules}
+    where = {}
+    for name, path in modules.items():
+        for line, mod in _imports(path):
+            target = mod if mod in modules else None
+            if target is None or target == name:
+                continue
+            if name.startswith(target + "."):   # a module importing its own package's __init__
+                continue
+            if target.split(".")[0] == name.split(".")[0]:
+                graph[name].add(target)
+                where[name, target] = f"{path.relative_to(ROOT)}:{line}"
+    # a package __init__ re-exporting its children is not a loop; every other cycle is
+    loops = []
+    state = {}
+
+    def visit(m, stack):
+        state[m] = 1
+        stack.append(m)
+        for t in sorted(graph[m]):
+            if state.get(t) == 1:
+                cyc = stack[stack.index(t):] + [t]
+                if not any(c == c.split(".")[0] or modules[c].name == "__init__.py" for c in cyc[:-1]):
+                    loops.append(" -> ".join(f"{a} ({where[a, b]})" for a, b in zip(cyc, cyc[1:])))
+            elif state.get(t) is None:
+                visit(t, stack)
+        stack.pop()
+        state[m] = 2
+
+    for m in sorted(graph):
+        if state.get(m) is None:
+            visit(m, [])
+    assert not loops, "import loops:\n" + "\n".join(loops)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import scservo_sdk
 
-from drivers.bus import NoReply, ServoError, open_bus
+from drivers import NoReply, ServoError, open_bus
 from drivers.sim import PtyEndpoint, SimBus
 
 TICKS_PER_RAD = 4096 / (2 * math.pi)
@@ -142,7 +142,7 @@ def test_feetech_eeprom_writes_survive_a_power_cycle(pty_bus):
 
 
 def test_sts_homing_offset_is_subtracted_from_the_reading(pty_bus):
-    # drivers.motors.HOMING_SIGN["feetech-sts"] = -1 rests on this; calibration's seam placement needs it right
+    # the feetech-sts row's homing_sign = -1 rests on this; calibration's seam placement needs it right
     sim, bus, clock = pty_bus("feetech-sts", "sts3215", "1")
     bus.write(1, "Homing_Offset", -300)
     settle(sim, clock)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from drivers import BusError
-from drivers.bus import open_bus
+from drivers import open_bus
 from drivers.calibration import JointCalibration, centre_seam
 from robot import LimitError, RobotError
 from robot.serial_group import Joint, SerialGroup
@@ -201,7 +201,7 @@ def test_an_overloaded_servo_is_named_and_no_more_goals_are_sent(sim_url):
 
 CLIENT = r"""
 import sys, time
-from drivers.bus import open_bus
+from drivers import open_bus
 from robot.serial_group import Joint, SerialGroup
 with SerialGroup(open_bus(sys.argv[1], "dynamixel2"), [Joint("hip", 1, -0.5, 0.5, 2.0)]) as g:
     g.enable()
