@@ -17,6 +17,32 @@ from rig import RigError
 from viewer import ViewerError
 
 USER_ERRORS = (RigError, BusError, RobotError, RetargetError, ViewerError)
+
+
+def _finite_floats_only() -> None:
+    """Every number option of every command refuses nan and inf (typer reads both as floats): a rate, a duration or
+    a limit that is not a number must be refused before anything is opened or sent. typer 0.29 (pinned) builds its
+    number checks with pydantic in ``typer._adapters._build_number_adapter``; floats get ``allow_inf_nan=False``."""
+    from typing import Annotated
+
+    from pydantic import Field, TypeAdapter
+    from typer import _adapters
+
+    build = _adapters._build_number_adapter
+    if getattr(build, "finite_only", False):
+        return
+
+    def finite(number_class, *, min, max, clamp):
+        if number_class is not float or clamp:
+            return build(number_class, min=min, max=max, clamp=clamp)
+        bounds = {k: v for k, v in (("ge", min), ("le", max)) if v is not None}
+        return TypeAdapter(Annotated[float, Field(allow_inf_nan=False, **bounds)])
+
+    finite.finite_only = True
+    _adapters._build_number_adapter = finite
+
+
+_finite_floats_only()
 COMMAND_MODULES = ("rig", "sim", "serial", "calibrate", "ik", "walk", "view", "puppet", "demo")
 
 app = typer.Typer(name="marionette", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
@@ -34,13 +60,21 @@ for _name in COMMAND_MODULES:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 2 for any error, 130 interrupted)."""
+    from robot.signals import terminate_as_interrupt
+
+    with terminate_as_interrupt():   # SIGTERM/SIGHUP unwind like Ctrl-C: every `with` applies its safe state
+        return _main(argv)
+
+
+def _main(argv: list[str] | None) -> int:
     try:
         # with standalone_mode off, a command's `raise typer.Exit(n)` comes back as the return value
         rc = app(args=argv, standalone_mode=False)
     except typer.Exit as e:
         return e.exit_code
-    except (typer.Abort, KeyboardInterrupt):
-        print("marionette: interrupted", file=sys.stderr)
+    except (typer.Abort, KeyboardInterrupt) as e:
+        why = f" ({e.args[0]})" if isinstance(e, KeyboardInterrupt) and e.args else " (Ctrl-C)"
+        print(f"marionette: interrupted{why}; motors left in their safe state", file=sys.stderr)
         return 130
     except typer.TyperException as e:  # usage errors: bad option, missing argument, bad value
         msg = e.format_message() if hasattr(e, "format_message") else str(e)

@@ -34,7 +34,7 @@ def _say(msg: str) -> None:
 
 
 def demo(out: Path = typer.Option(Path("out"), "--out", help="Folder for the files the demo writes"),
-         duration: float = typer.Option(6.0, "--duration", min=3.0, help="Seconds of walking (at least 3)"),
+         duration: float = typer.Option(6.0, "--duration", min=3.0, max=600.0, help="Seconds of walking (3 to 600)"),
          render: bool = typer.Option(True, "--render/--no-render", help="Render the GIF preview"),
          as_json: bool = typer.Option(False, "--json", help="Print only the summary, as JSON")):
     """Walk the simulated humanoid while a simulated puppet arm drives its left arm; write BVH, plot and GIF."""

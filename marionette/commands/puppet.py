@@ -11,6 +11,8 @@ import typer
 from retarget.drive import puppet_to_robot
 from robot.profile import load_profile
 
+from .paths import check_output
+
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
 
 
@@ -20,14 +22,20 @@ def register(app: typer.Typer) -> None:
 
 def puppet(source: Path = typer.Option(PROFILES / "sim_puppet_arm.toml", "--source", help="Puppet profile"),
            target: Path = typer.Option(PROFILES / "sim_humanoid.toml", "--target", help="Humanoid profile"),
-           duration: float = typer.Option(5.0, "--duration", min=0.01, help="Seconds to run"),
-           rate: Optional[float] = typer.Option(None, "--rate", help="Loop rate, Hz (default: the humanoid's)"),
+           duration: float = typer.Option(5.0, "--duration", min=0.01, max=86400.0, help="Seconds to run"),
+           rate: Optional[float] = typer.Option(None, "--rate", min=1.0, max=2000.0,
+                                                help="Loop rate, Hz (default: the humanoid's)"),
            record: Optional[Path] = typer.Option(None, "--record", help="Write the retargeted motion as BVH"),
            as_json: bool = typer.Option(False, "--json", help="Print the run summary as JSON")):
     """Capture a puppet arm and drive the humanoid with it, through joint limits and slew limits."""
+    if record is not None:
+        check_output(record, (".bvh",), "--record")
     src, dst = load_profile(source), load_profile(target)
     if src.kind != "puppet":
         raise typer.BadParameter(f"{source} is a {src.kind} profile, not a puppet", param_hint="--source")
+    if dst.kind == "puppet":
+        raise typer.BadParameter(f"{target} is a puppet profile (its servos are moved by hand, torque off); "
+                                 "a target must be a robot", param_hint="--target")
     summary = puppet_to_robot(src, dst, duration=duration, rate_hz=rate, record=record,
                               progress=progress if sys.stderr.isatty() else None,
                               say=lambda m: print(m, file=sys.stderr))

@@ -50,14 +50,17 @@ def _write(clip, out: Path) -> None:
 
 
 def walk_cmd(
-        speed: Optional[float] = typer.Option(None, "--speed", help="Walking speed, m/s"),
-        step_length: Optional[float] = typer.Option(None, "--step-length", help="Step length, m"),
-        cadence: Optional[float] = typer.Option(None, "--cadence", help="Step frequency, steps/min"),
-        height: Optional[float] = typer.Option(None, "--height", help="Body height of the built-in H-Anim humanoid, m"),
+        speed: Optional[float] = typer.Option(None, "--speed", min=0.001, max=20.0, help="Walking speed, m/s"),
+        step_length: Optional[float] = typer.Option(None, "--step-length", min=0.001, max=5.0, help="Step length, m"),
+        cadence: Optional[float] = typer.Option(None, "--cadence", min=1.0, max=400.0, help="Step frequency, steps/min"),
+        height: Optional[float] = typer.Option(None, "--height", min=0.1, max=5.0,
+                                               help="Body height of the built-in H-Anim humanoid, m"),
         profile: Optional[Path] = typer.Option(None, "--profile", help="Robot profile (TOML): walk as that robot"),
-        duration: float = typer.Option(..., "--duration", help="Length of the walk, s (from standing to standing)"),
-        rate: Optional[float] = typer.Option(None, "--rate", help="Frames per second (default 100, or the profile's)"),
-        t_ds: Optional[float] = typer.Option(None, "--t-ds", help="Override one double-support period, s"),
+        duration: float = typer.Option(..., "--duration", min=0.01, max=3600.0,
+                                      help="Length of the walk, s (from standing to standing)"),
+        rate: Optional[float] = typer.Option(None, "--rate", min=1.0, max=1000.0,
+                                               help="Frames per second (default 100, or the profile's)"),
+        t_ds: Optional[float] = typer.Option(None, "--t-ds", min=0.0, max=10.0, help="Override one double-support period, s"),
         heading: float = typer.Option(0.0, "--heading", help="Walking direction, degrees about +Y from +Z"),
         turn_radius: Optional[float] = typer.Option(None, "--turn-radius",
                                                     help="Walk a circle of this radius, m (negative turns right)"),
@@ -137,10 +140,10 @@ def _finish(clip, kind, out, as_json):
 
 @motion_app.command("run")
 def run_cmd(speed: Optional[float] = typer.Option(None, "--speed", help="Running speed, m/s (default 3 for 1.75 m)"),
-            cadence: Optional[float] = typer.Option(None, "--cadence", help="Steps/min"),
-            height: Optional[float] = typer.Option(None, "--height", help="Body height, m"),
-            duration: float = typer.Option(6.0, "--duration", help="s, from standing to standing"),
-            rate: float = typer.Option(100.0, "--rate", help="Frames per second"),
+            cadence: Optional[float] = typer.Option(None, "--cadence", min=1.0, max=400.0, help="Steps/min"),
+            height: Optional[float] = typer.Option(None, "--height", min=0.1, max=5.0, help="Body height, m"),
+            duration: float = typer.Option(6.0, "--duration", min=0.01, max=3600.0, help="s, from standing to standing"),
+            rate: float = typer.Option(100.0, "--rate", min=1.0, max=1000.0, help="Frames per second"),
             out: Path = typer.Option(..., "--out", help="Output .bvh"),
             plot: Optional[Path] = typer.Option(None, "--plot", help="Also plot the curves to a PNG"),
             as_json: bool = typer.Option(False, "--json", help="Print a summary as JSON")):
@@ -163,8 +166,8 @@ def run_cmd(speed: Optional[float] = typer.Option(None, "--speed", help="Running
 @motion_app.command("jump")
 def jump_cmd(jump_height: Optional[float] = typer.Option(None, "--jump-height", help="Rise of the body in flight, m"),
              crouch: float = typer.Option(0.2, "--crouch", help="Crouch depth, share of the leg length"),
-             height: Optional[float] = typer.Option(None, "--height", help="Body height, m"),
-             rate: float = typer.Option(100.0, "--rate", help="Frames per second"),
+             height: Optional[float] = typer.Option(None, "--height", min=0.1, max=5.0, help="Body height, m"),
+             rate: float = typer.Option(100.0, "--rate", min=1.0, max=1000.0, help="Frames per second"),
              out: Path = typer.Option(..., "--out", help="Output .bvh"),
              as_json: bool = typer.Option(False, "--json", help="Print a summary as JSON")):
     """A standing vertical jump: crouch, push off, ballistic flight, land."""
@@ -176,10 +179,10 @@ def jump_cmd(jump_height: Optional[float] = typer.Option(None, "--jump-height", 
 
 @motion_app.command("squat")
 def squat_cmd(depth: float = typer.Option(0.25, "--depth", help="How far the pelvis sinks, share of leg length"),
-              reps: int = typer.Option(2, "--reps", help="Repetitions"),
-              period: float = typer.Option(2.5, "--period", help="Seconds per squat"),
-              height: Optional[float] = typer.Option(None, "--height", help="Body height, m"),
-              rate: float = typer.Option(100.0, "--rate", help="Frames per second"),
+              reps: int = typer.Option(2, "--reps", min=1, max=1000, help="Repetitions"),
+              period: float = typer.Option(2.5, "--period", min=0.1, max=60.0, help="Seconds per squat"),
+              height: Optional[float] = typer.Option(None, "--height", min=0.1, max=5.0, help="Body height, m"),
+              rate: float = typer.Option(100.0, "--rate", min=1.0, max=1000.0, help="Frames per second"),
               out: Path = typer.Option(..., "--out", help="Output .bvh"),
               as_json: bool = typer.Option(False, "--json", help="Print a summary as JSON")):
     """Squats with the feet flat."""
@@ -195,8 +198,8 @@ def forearm_cmd(side: str = typer.Option("r", "--side", help="l, r or both"),
                 reps: int = typer.Option(3, "--reps", help="Repetitions"),
                 period: float = typer.Option(1.6, "--period", help="Seconds per repetition"),
                 tension: float = typer.Option(0.0, "--tension", help="Cardinal spline tension of the wrist path"),
-                height: Optional[float] = typer.Option(None, "--height", help="Body height, m"),
-                rate: float = typer.Option(100.0, "--rate", help="Frames per second"),
+                height: Optional[float] = typer.Option(None, "--height", min=0.1, max=5.0, help="Body height, m"),
+                rate: float = typer.Option(100.0, "--rate", min=1.0, max=1000.0, help="Frames per second"),
                 out: Path = typer.Option(..., "--out", help="Output .bvh"),
                 as_json: bool = typer.Option(False, "--json", help="Print a summary as JSON")):
     """Forearm motion: the wrist along a Cardinal spline, shoulder and elbow from the arm's IK."""
