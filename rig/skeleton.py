@@ -140,6 +140,8 @@ class Skeleton:
         """The same skeleton uniformly scaled so that :attr:`height` is ``height`` (metres)."""
         if not height > 0:
             raise RigError(f"body height must be positive, got {height}")
+        if not self.height > 0:
+            raise RigError(f"skeleton {self.name!r} has no height to scale (its joints and sites all lie at one height)")
         k = height / self.height
         return Skeleton(list(self.names), self.parents.copy(), self.centers * k, self.lower.copy(), self.upper.copy(),
                         list(self.segments), [Site(s.name, s.joint, s.offset * k) for s in self.sites], self.name)

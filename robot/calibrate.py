@@ -148,16 +148,48 @@ def export_lerobot(profile: Profile, out: Path) -> int:
     return len(names)
 
 
-def import_lerobot(profile: Profile, source: Path) -> int:
-    """Take the calibration from LeRobot's JSON into the profile; returns how many actuators it set."""
+def import_lerobot(profile: Profile, source: Path) -> tuple[int, list[str]]:
+    """Take the calibration from LeRobot's JSON into the profile; returns (actuators set, notes for the user).
+
+    Motors are matched by ID; a motor whose name is also an actuator of the profile must have that actuator's ID
+    (a file and a profile that disagree are refused, never guessed at). A travel across the encoder seam has the
+    seam moved out of it through Homing_Offset, as ``marionette calibrate`` does."""
     cals, ids = read_lerobot_json(source)
-    by_id = {a.id: a.name for a in profile.actuators}
-    mapped = {}
+    buses = serial_buses(profile)
+    by_id: dict[int, list] = {}
+    for spec, acts in buses:
+        for a in acts:
+            by_id.setdefault(a.id, []).append((spec, a))
+    by_name = {a.name: a for _, acts in buses for a in acts}
+    mapped, notes = {}, []
     for name, c in cals.items():
-        target = name if any(a.name == name for a in profile.actuators) else by_id.get(ids[name])
-        if target is None:
-            raise RobotError(f"{source}: motor {name!r} (ID {ids[name]}) matches no actuator of "
-                             f"{profile.path} by name or ID")
-        mapped[target] = c
+        i = ids[name]
+        named = by_name.get(name)
+        if named is not None and named.id != i:
+            raise RobotError(f"{source}: motor {name!r} has ID {i}, but the profile's {name!r} is ID {named.id}: "
+                             "fix the file or the profile (nothing was written)", profile.path)
+        candidates = by_id.get(i, [])
+        if not candidates:
+            raise RobotError(f"{source}: motor {name!r} (ID {i}) matches no actuator of the profile by ID "
+                             "(nothing was written)", profile.path)
+        if len(candidates) > 1:
+            raise RobotError(f"{source}: ID {i} is on several buses of the profile "
+                             f"({', '.join(a.name for _, a in candidates)}); name the motor as the profile does",
+                             profile.path)
+        spec, act = candidates[0]
+        sign = homing_sign(spec.protocol)
+        if c.crosses_seam:
+            if sign is None:
+                raise RobotError(f"{source}: motor {name!r}: its range crosses the encoder seam and "
+                                 f"{spec.protocol} servos have no Homing_Offset to move it", profile.path)
+            c = centre_seam(c, sign)
+            notes.append(f"{act.name}: its range crossed the 0/4095 seam; the seam was moved out of the travel "
+                         f"(Homing_Offset {c.homing_offset})")
+        if act.name != name:
+            notes.append(f"{name} (ID {i}) -> {act.name}")
+        mapped[act.name] = c
+    left = [a.name for a in by_name.values() if a.name not in mapped]
+    if left:
+        notes.append(f"no calibration in the file for {', '.join(left)} (kept as the profile had them)")
     write_calibration(profile.path, mapped)
-    return len(mapped)
+    return len(mapped), notes

@@ -89,27 +89,52 @@ def to_lerobot(cals: Mapping[str, JointCalibration], ids: Mapping[str, int]) -> 
                    "range_min": int(c.range_min), "range_max": int(c.range_max)} for name, c in cals.items()}
 
 
+_LEROBOT_KEYS = ("id", "drive_mode", "homing_offset", "range_min", "range_max")
+
+
 def from_lerobot(data: Mapping, source: str = "LeRobot calibration") -> tuple[dict[str, JointCalibration], dict[str, int]]:
-    """Inverse of :func:`to_lerobot`: (calibrations with zero at mid-range, ids)."""
+    """Inverse of :func:`to_lerobot`: (calibrations with zero at mid-range, ids). Every value is checked: whole
+    numbers in range, ``drive_mode`` 0 or 1, IDs 0..252 and distinct."""
     cals, ids = {}, {}
     if not isinstance(data, Mapping):
         raise RobotError(f"{source}: expected an object of motors, got {type(data).__name__}")
+    if not data:
+        raise RobotError(f"{source}: has no motors")
+    owner: dict[int, str] = {}
     for name, m in data.items():
         if not isinstance(m, Mapping):
             raise RobotError(f"{source}: motor {name!r} must be an object, got {type(m).__name__}")
+        missing = [k for k in ("id", "range_min", "range_max") if k not in m]
+        if missing:
+            raise RobotError(f"{source}: motor {name!r} lacks {missing[0]!r}")
+        v = {}
+        for key in _LEROBOT_KEYS:
+            x = m.get(key, 0)
+            if isinstance(x, bool) or not isinstance(x, (int, float)) or x != x or abs(x) == float("inf") \
+                    or x != int(x):
+                raise RobotError(f"{source}: motor {name!r}: {key} must be a whole number, got {x!r}")
+            v[key] = int(x)
+        if not 0 <= v["id"] <= 252:
+            raise RobotError(f"{source}: motor {name!r}: id {v['id']} is outside 0..252")
+        if v["id"] in owner:
+            raise RobotError(f"{source}: motors {owner[v['id']]!r} and {name!r} both have ID {v['id']}")
+        owner[v["id"]] = name
+        if v["drive_mode"] not in (0, 1):
+            raise RobotError(f"{source}: motor {name!r}: drive_mode must be 0 or 1, got {v['drive_mode']}")
+        lo, hi = v["range_min"], v["range_max"]
+        n = 4096
+        if not (0 <= lo < n and 0 <= hi < n):
+            raise RobotError(f"{source}: motor {name!r}: range {lo}..{hi} is outside the encoder's 0..{n - 1}")
+        if abs(v["homing_offset"]) > 1 << 20:
+            raise RobotError(f"{source}: motor {name!r}: homing_offset {v['homing_offset']} fits no servo's register")
+        # range_min > range_max: the travel crosses the 0/4095 seam (the importer moves the seam out of it)
+        mid = (lo + ((hi - lo) % n) // 2) % n
         try:
-            lo, hi = int(m["range_min"]), int(m["range_max"])
-            ids[name] = int(m["id"])
-            n = 4096
-            wraps = n if 0 <= lo < n and 0 <= hi < n else 0
-            mid = (lo + ((hi - lo) % n) // 2) % n if wraps else (lo + hi) // 2
-            cals[name] = JointCalibration(zero=int(mid), direction=-1 if int(m.get("drive_mode", 0)) else 1,
-                                          range_min=lo, range_max=hi, homing_offset=int(m.get("homing_offset", 0)),
-                                          wraps_at=wraps)
-        except KeyError as e:
-            raise RobotError(f"{source}: motor {name!r} lacks {e.args[0]!r}") from None
-        except (TypeError, ValueError, OverflowError, CalibrationError) as e:
+            cals[name] = JointCalibration(zero=int(mid), direction=-1 if v["drive_mode"] else 1, range_min=lo,
+                                          range_max=hi, homing_offset=v["homing_offset"], wraps_at=n)
+        except CalibrationError as e:
             raise RobotError(f"{source}: motor {name!r}: {e}") from None
+        ids[name] = v["id"]
     return cals, ids
 
 

@@ -78,7 +78,10 @@ def calibrate(profile_path: Path = typer.Argument(..., metavar="PROFILE", help="
         _say(f"wrote {export_lerobot(profile, export_to)} calibrations to {export_to}")
         return
     if import_from is not None:
-        _say(f"wrote {import_lerobot(profile, import_from)} calibrations from {import_from} into {profile_path}")
+        n, notes = import_lerobot(profile, import_from)
+        for note in notes:
+            _say(f"note: {note}")
+        _say(f"wrote {n} calibrations from {import_from} into {profile_path}")
         return
     if not 0.5 <= rate <= 1000:
         raise typer.BadParameter(f"{rate} Hz is not a sampling rate between 0.5 and 1000", param_hint="--rate")
