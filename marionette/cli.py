@@ -7,6 +7,7 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+import threading
 
 import typer
 
@@ -62,8 +63,11 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 2 for any error, 130 interrupted)."""
     from robot.signals import terminate_as_interrupt
 
-    with terminate_as_interrupt():   # SIGTERM/SIGHUP unwind like Ctrl-C: every `with` applies its safe state
-        return _main(argv)
+    try:
+        with terminate_as_interrupt():   # SIGTERM/SIGHUP unwind like Ctrl-C: every `with` applies its safe state
+            return _main(argv)
+    except KeyboardInterrupt:            # a second signal while the first one's message was on its way
+        return _interrupted()
 
 
 def _main(argv: list[str] | None) -> int:
@@ -72,10 +76,8 @@ def _main(argv: list[str] | None) -> int:
         rc = app(args=argv, standalone_mode=False)
     except typer.Exit as e:
         return e.exit_code
-    except (typer.Abort, KeyboardInterrupt) as e:
-        why = f" ({e.args[0]})" if isinstance(e, KeyboardInterrupt) and e.args else " (Ctrl-C)"
-        print(f"marionette: interrupted{why}; motors left in their safe state", file=sys.stderr)
-        return 130
+    except (typer.Abort, KeyboardInterrupt):
+        return _interrupted()
     except typer.TyperException as e:  # usage errors: bad option, missing argument, bad value
         msg = e.format_message() if hasattr(e, "format_message") else str(e)
         if msg:  # a bare `marionette` has already printed its help
@@ -90,9 +92,32 @@ def _main(argv: list[str] | None) -> int:
         kind = "" if isinstance(e, OSError) else f"internal error: {type(e).__name__}: "
         print(f"marionette: {kind}{e} (MARIONETTE_DEBUG=1 shows the traceback)", file=sys.stderr)
         return 2
+    if rc == 130:   # typer turns a KeyboardInterrupt inside a command into exit status 130, silently
+        return _interrupted()
     return rc if isinstance(rc, int) else 0
 
 
+def _interrupted() -> int:
+    """The one line an interrupt gets (the motors are safe by now: a further signal waits until it is out)."""
+    from robot import signals
+
+    with signals.sheltered("the message"):
+        why = signals.last_signal or "Ctrl-C"
+        print(f"marionette: interrupted ({why}); every motor was left in its profile's safe state", file=sys.stderr)
+    return 130
+
+
 def run() -> None:
-    """Console-script entry point."""
-    sys.exit(main())
+    """Console-script entry point. Once main() is back every motor is in its safe state: a signal after that only
+    ends the process, so it is ignored rather than allowed to print a traceback on the way out."""
+    import signal
+
+    try:
+        rc = main()
+    except KeyboardInterrupt:
+        rc = 130
+    finally:
+        if threading.current_thread() is threading.main_thread():
+            for s in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(s, signal.SIG_IGN)
+    sys.exit(rc)

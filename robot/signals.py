@@ -18,8 +18,14 @@ def _main_thread() -> bool:
     return threading.current_thread() is threading.main_thread()
 
 
+#: the signal that last unwound the stack through :func:`terminate_as_interrupt` (for the one line that says so)
+last_signal: str | None = None
+
+
 def _terminate(signum, frame):
-    raise KeyboardInterrupt(f"terminated ({signal.Signals(signum).name})")
+    global last_signal
+    last_signal = signal.Signals(signum).name
+    raise KeyboardInterrupt(f"terminated ({last_signal})")
 
 
 @contextmanager
