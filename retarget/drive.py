@@ -10,13 +10,13 @@ each tick. :func:`puppet_to_robot` and :func:`walk_with_puppet_arm` are the two 
 """
 from __future__ import annotations
 
+from contextlib import ExitStack
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable, Iterable
 
 import numpy as np
 
-from rig.bvh import write_bvh
 from rig.clip import Clip
 from robot.actuation import actuator_clip
 from robot.actuator import ActuatorGroup
@@ -26,7 +26,8 @@ from robot.safety import SafetyPolicy
 from robot.sim_hand import SimHand
 from robot.supervisor import Supervisor
 
-from .loop import ActuatorSource, ActuatorStage, Frame, Loop, LoopStats, Recorder, RetargetStage, Source
+from .bvh_recorder import BvhRecorder
+from .loop import ActuatorSource, ActuatorStage, Frame, Loop, LoopStats, RetargetStage, Source
 from .retarget import Retargeter
 
 Say = Callable[[str], None]
@@ -154,15 +155,16 @@ def puppet_to_robot(puppet: Profile, robot: Profile, *, duration: float, rate_hz
                     record: Path | None = None, progress=None, say: Say | None = None) -> dict:
     """Capture a puppet arm (torque off) and drive the robot with it; returns the run summary."""
     hz = rate_hz or robot.rate_hz
-    with Hardware(puppet) as arm, Hardware(robot) as body:
+    with ExitStack() as stack:
+        arm = stack.enter_context(Hardware(puppet))
+        body = stack.enter_context(Hardware(robot))
         _notes(say, arm, body)
         arm.check()
         arm.disable()  # a puppet is moved by hand
-        rec = Recorder(hz)
+        # written as the run goes: a kill loses at most the last 100 ms, and the file is whole at every flush
+        sinks = [stack.enter_context(BvhRecorder(record, robot.skeleton, hz))] if record is not None else []
         source = PuppetSource(arm.read, puppet, robot, SimHand(puppet))
-        run = drive(body, source, rate_hz=hz, duration=duration, sinks=[rec], policy=robot.safety, progress=progress)
-    if record is not None:
-        write_bvh(rec.clip(), record)
+        run = drive(body, source, rate_hz=hz, duration=duration, sinks=sinks, policy=robot.safety, progress=progress)
     final = run.present[np.all(np.isfinite(run.present), axis=1)][-1]
     return {"puppet": puppet.name, "robot": robot.name, **run.stats.as_dict(),
             "clamped_fraction": round(run.clamped_fraction, 4),
