@@ -18,13 +18,14 @@ from typing import Callable, Iterable
 import numpy as np
 
 from rig.clip import Clip
-from robot.actuation import actuator_clip
+from robot.actuation import actuator_clip, joint_to_actuator_angles
 from robot.actuator import ActuatorGroup
 from robot.hardware import Hardware
 from robot.profile import Profile
 from robot.safety import SafetyPolicy
 from robot.sim_hand import SimHand
 from robot.supervisor import Supervisor
+from robot.twin import simulated_twin
 
 from .bvh_recorder import BvhRecorder
 from .loop import ActuatorSource, ActuatorStage, Frame, Loop, LoopStats, RetargetStage, Source
@@ -127,20 +128,53 @@ class SupervisedSink:
         return float(np.mean(np.any(np.abs(np.array(self.sent) - np.array(self.asked)) > 1e-9, axis=1)))
 
 
+class StatusSink:
+    """Calls ``show(status)`` about ``hz`` times a second with what a person watching a run wants: loop time, rate,
+    late ticks, tracking error, the hottest actuator, the supervisor's fault counts."""
+
+    def __init__(self, supervised: SupervisedSink, show: Callable[[dict], None], rate_hz: float, hz: float = 5.0):
+        self.supervised, self.show, self.every = supervised, show, max(1, int(rate_hz / hz))
+        self.n = 0
+
+    def __call__(self, frame: Frame) -> None:
+        self.n += 1
+        if self.n % self.every:
+            return
+        s = self.supervised
+        err = np.abs(s.present[-1] - s.sent[-2]) if len(s.sent) > 1 else np.zeros(1)
+        sup = s.supervisor
+        self.show({"t": frame.t, "ticks": len(s.sent), "tracking_error_rad": float(np.nanmax(err)),
+                   "temperature_c": sup.temperature, "faults": {k: v for k, v in sup.counts.items()
+                                                                if k not in ("start", "ramped in")}})
+
+
 def drive(robot: ActuatorGroup, source: Source, *, rate_hz: float, duration: float, sinks: Iterable = (),
           progress: Callable[[float], None] | None = None, policy: SafetyPolicy = SafetyPolicy(),
-          say: Say | None = None) -> DriveRun:
+          say: Say | None = None, status: Callable[[dict], None] | None = None) -> DriveRun:
     """Run ``source`` onto ``robot`` for ``duration`` s at ``rate_hz`` under a supervisor (see the module's text);
-    the safe state is confirmed however the run ends."""
+    the safe state is confirmed however the run ends. ``status(dict)`` gets a live status a few times a second."""
     sup = Supervisor(robot, policy, say=say)
     try:
         sup.start(source(0.0).angles, rate_hz)
         sink = SupervisedSink(sup)
-        stats = Loop(source, [], [sink, *sinks], rate_hz=rate_hz).run(duration, progress=progress)
+        extra = [StatusSink(sink, status, rate_hz)] if status is not None else []
+        stats = Loop(source, [], [sink, *sinks, *extra], rate_hz=rate_hz).run(duration, progress=progress)
     finally:
         sup.stop()
     return DriveRun(stats, np.array(sink.asked), np.array(sink.sent), np.array(sink.times), np.array(sink.present),
                     sink.clamped_fraction, sup.summary())
+
+
+def summary_of(run: DriveRun) -> dict:
+    """The run's summary as ``drive --json`` prints it."""
+    track = run.tracking_error()
+    sup = run.supervisor
+    return {"rate_hz": round(run.stats.rate_hz, 3), "late_ticks": run.stats.overruns, "ticks": run.stats.ticks,
+            "clamped_fraction": round(run.clamped_fraction, 4),
+            "tracking_error_rad_p50": round(float(np.median(track)), 5) if track.size else None,
+            "tracking_error_rad_p99": round(float(np.percentile(track, 99)), 5) if track.size else None,
+            "faults": {k: v for k, v in sup["counts"].items() if k not in ("start", "ramped in", "safe state")},
+            "safe_state_ok": sup["safe_state_ok"], "unconfirmed": sup["unconfirmed"]}
 
 
 def _notes(say: Say | None, *groups: ActuatorGroup) -> None:
@@ -204,3 +238,40 @@ def walk_with_puppet_arm(robot: Profile, puppet: Profile, walk_angles: np.ndarra
     grid = np.arange(0.0, run.times[-1] + 1e-9, 1.0 / robot.rate_hz)
     clip = actuator_clip(robot, run.even(robot.rate_hz), robot.rate_hz, walk_clip.sample(grid).root_position)
     return PuppetWalk(run, clip, found)
+
+
+# --- `marionette drive`: one robot, one source --------------------------------------------------------------------
+def clip_angles(clip: Clip, robot: Profile, rate: float) -> np.ndarray:
+    """A motion clip (any skeleton H-Anim names map onto) as the robot's actuator angles at ``rate``, (F, A) rad."""
+    c = clip.resample(rate) if abs(clip.rate - rate) > 1e-9 else clip
+    moved = Retargeter(c.skeleton, robot.skeleton)(c)
+    return joint_to_actuator_angles(robot, moved.rotations)
+
+
+def drive_profile(robot: Profile, *, angles: np.ndarray | None = None, puppet: Profile | None = None,
+                  duration: float | None = None, rate_hz: float | None = None, sim: bool = False, progress=None,
+                  say: Say | None = None, status=None) -> dict:
+    """`marionette drive`: precomputed ``angles`` (F, A) at ``rate_hz`` (a walk, a clip, a replay) or a ``puppet``
+    onto ``robot`` (its simulated twin with ``sim``), supervised; returns :func:`summary_of` the run."""
+    if (angles is None) == (puppet is None):
+        raise ValueError("drive_profile takes angles or a puppet")
+    hz = float(rate_hz or robot.rate_hz)
+    target = simulated_twin(robot) if sim else robot
+    with ExitStack() as stack:
+        body = stack.enter_context(Hardware(target))
+        groups = [body]
+        if puppet is not None:
+            rig = simulated_twin(puppet) if sim else puppet
+            arm = stack.enter_context(Hardware(rig))
+            groups.append(arm)
+            arm.check()
+            arm.disable()   # a puppet is moved by hand: a simulated one by a simulated hand
+            source = PuppetSource(arm.read, puppet, robot, SimHand(rig))
+            length = duration if duration is not None else 10.0
+        else:
+            source = AnglesSource(np.asarray(angles, float), hz)
+            length = duration if duration is not None else len(angles) / hz
+        _notes(say, *groups)
+        run = drive(body, source, rate_hz=hz, duration=length, policy=robot.safety, progress=progress,
+                    status=status)
+    return dict(summary_of(run), robot=target.name)

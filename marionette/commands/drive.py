@@ -1,0 +1,86 @@
+"""`marionette drive PROFILE`: one robot, one source (a generated walk, a clip, a puppet), supervised; `--sim` runs
+the same profile on its simulated twin."""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+
+from robot.profile import load_profile
+
+from .puppet import progress
+
+
+def register(app: typer.Typer) -> None:
+    app.command("drive")(drive_cmd)
+
+
+def _status(s: dict) -> None:
+    faults = ", ".join(f"{k} {v}" for k, v in s["faults"].items()) or "none"
+    temp = "" if not math.isfinite(s["temperature_c"]) else f"  hottest {s['temperature_c']:.0f} C"
+    print(f"\r t {s['t']:6.1f} s  ticks {s['ticks']:6d}  tracking {s['tracking_error_rad']:.3f} rad{temp}  "
+          f"faults: {faults}   ", end="", file=sys.stderr, flush=True)
+
+
+def drive_cmd(profile: Path = typer.Argument(..., help="Robot profile (TOML)"),
+              walk: bool = typer.Option(False, "--walk", help="Source: a generated walk (see `marionette walk`)"),
+              clip: Optional[Path] = typer.Option(None, "--clip", help="Source: a motion file (.bvh), retargeted"),
+              puppet: Optional[Path] = typer.Option(None, "--puppet", help="Source: a puppet profile, live"),
+              speed: Optional[float] = typer.Option(None, "--speed", min=0.001, max=5.0, help="Walk speed, m/s"),
+              step_length: Optional[float] = typer.Option(None, "--step-length", min=0.001, max=2.0,
+                                                          help="Walk step length, m"),
+              cadence: Optional[float] = typer.Option(None, "--cadence", min=1.0, max=400.0,
+                                                      help="Walk cadence, steps/min"),
+              turn_radius: Optional[float] = typer.Option(None, "--turn-radius", help="Walk on a circle, m"),
+              sim: bool = typer.Option(False, "--sim", help="Run on the profile's simulated twin"),
+              duration: Optional[float] = typer.Option(None, "--duration", min=0.01, max=86400.0,
+                                                       help="Seconds (default: the source's length; a puppet 10)"),
+              rate: Optional[float] = typer.Option(None, "--rate", min=1.0, max=2000.0,
+                                                   help="Loop rate, Hz (default: the profile's)"),
+              as_json: bool = typer.Option(False, "--json", help="End with the run's summary as one JSON object")):
+    """Drive a robot from one source through the supervisor: ramp-in, limits, watchdogs, the safe state."""
+    given = [n for n, v in (("--walk", walk), ("--clip", clip), ("--puppet", puppet)) if v]
+    if len(given) != 1:
+        raise typer.BadParameter(f"give exactly one source of --walk, --clip, --puppet (got {', '.join(given) or 'none'})")
+    if not walk and any(v is not None for v in (speed, step_length, cadence, turn_radius)):
+        raise typer.BadParameter("--speed, --step-length, --cadence and --turn-radius go with --walk")
+    robot = load_profile(profile)
+    if robot.kind == "puppet":
+        raise typer.BadParameter(f"{profile} is a puppet profile (moved by hand, torque off): drive a robot",
+                                 param_hint="PROFILE")
+    hz = float(rate or robot.rate_hz)
+    say = lambda m: print(m, file=sys.stderr)   # noqa: E731
+    kw = dict(duration=duration, rate_hz=hz, sim=sim, say=say,
+              status=_status if sys.stderr.isatty() else None)
+    from retarget.drive import clip_angles, drive_profile
+
+    if walk:
+        from retarget.gait import Path as GaitPath
+        from retarget.gait.robot import RobotGait
+
+        path = GaitPath.arc(turn_radius, 0.0) if turn_radius is not None else None
+        rw = RobotGait(robot).walk(speed=speed, step_length=step_length, cadence=cadence,
+                                   duration=duration if duration is not None else 10.0, rate=hz, path=path)
+        for note in rw.notes:
+            say(f"note: {note}")
+        summary = drive_profile(robot, angles=rw.angles, **kw)
+    elif clip is not None:
+        from rig.formats import read_clip
+
+        summary = drive_profile(robot, angles=clip_angles(read_clip(clip), robot, hz), **kw)
+    else:
+        pup = load_profile(puppet)
+        if pup.kind != "puppet":
+            raise typer.BadParameter(f"{puppet} is a {pup.kind} profile, not a puppet", param_hint="--puppet")
+        summary = drive_profile(robot, puppet=pup, **kw)
+    if sys.stderr.isatty():
+        print(file=sys.stderr)
+    summary["recording"] = None
+    if as_json:
+        print(json.dumps(summary))
+    else:
+        print("\n".join(f"{k}: {v}" for k, v in summary.items()))

@@ -1,0 +1,46 @@
+"""A profile's simulated twin: every serial bus swapped for a simulated bus of the same protocol, with a simulated
+servo of the profile's model at each actuator's ID, so `drive --sim` runs the very same path (SDKs, groups,
+supervisor) with nothing plugged in. Calibration, limits and safety settings stay the profile's own.
+"""
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import replace
+from urllib.parse import quote
+
+from drivers.protocols import PROTOCOLS
+from drivers.protocols import protocol as protocol_row
+
+from .errors import RobotError
+from .profile import Profile
+
+
+def simulated_twin(profile: Profile, *, wire_timing: bool = False, faults: str = "") -> Profile:
+    """``profile`` with each serial bus on a fresh in-process simulated bus (``sim://`` URL, registered here)."""
+    import drivers.sim as sim   # the twin is the one place above drivers that builds simulators
+
+    buses = {}
+    for bname, spec in profile.buses.items():
+        acts = [a for a in profile.actuators if a.bus == bname]
+        if spec.protocol not in PROTOCOLS:
+            raise RobotError(f"bus {bname!r}: no simulated twin for protocol {spec.protocol!r} yet", profile.path)
+        if not acts:
+            buses[bname] = spec
+            continue
+        row = protocol_row(spec.protocol)
+        models = [a.model or row.default_model for a in acts]
+        main = Counter(models).most_common(1)[0][0]
+        ids = ",".join(str(a.id) for a, m in zip(acts, models) if m == main)
+        query = f"model={main}&ids={ids}&baud={spec.baud}&name={quote('twin-' + profile.name + '-' + bname)}"
+        if wire_timing:
+            query += "&wire_timing=1"
+        if faults:
+            query += f"&fault={quote(faults)}"
+        url = f"sim://{spec.protocol}?{query}"
+        sim.forget(url)             # a fresh twin each time: no state left from an earlier run
+        bus = sim.bus_for_url(url)
+        for a, m in zip(acts, models):
+            if m != main:           # a mixed bus: the other models join the same simulated wire
+                bus.add_servo(a.id, m)
+        buses[bname] = replace(spec, port=url)
+    return replace(profile, buses=buses, name=f"{profile.name} (simulated twin)")
