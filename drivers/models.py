@@ -354,6 +354,10 @@ for _model in [
        Min_Voltage_Limit=95, Current_Limit=2047, Velocity_Limit=167),
     _x("xl330-m288", 1200, 0.52, 103.0, 5.0, 1.0e-3, 1.47, Temperature_Limit=70, Max_Voltage_Limit=70,
        Min_Voltage_Limit=35, Current_Limit=1750, Velocity_Limit=445),
+    # XL330-M077 (ROBOTIS e-manual): 0.228 N*m stall at 5 V, 383 rpm no load; the Koch leader arm's servo
+    # (stall current taken as the M288's 1.47 A: unverified)
+    _x("xl330-m077", 1190, 0.228, 383.0, 5.0, 1.0e-3, 1.47, Temperature_Limit=70, Max_Voltage_Limit=70,
+       Min_Voltage_Limit=35, Current_Limit=1750, Velocity_Limit=1023),
     Model("ax-12a", 12, FAMILIES["ax"], 1024 * 360 / 300, 512, 0, 1023,
           {"position": (300 / 1024) * math.pi / 180, "velocity": 0.111 * RPM, "load": 1 / 1023, "voltage": 0.1,
            "temperature": 1.0, "return_delay": 2e-6}, 1.5, 59.0 * RPM, 12.0),
