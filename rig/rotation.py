@@ -1,4 +1,5 @@
-"""Rotations, batch-first: quaternions (w, x, y, z), 3x3 matrices and intrinsic Tait-Bryan Euler angles.
+"""Rotations, batch-first: quaternions (w, x, y, z), 3x3 matrices and intrinsic Tait-Bryan Euler angles; angle
+wrapping and the rotation-matrix check.
 
 Every function takes arrays shaped ``(..., 4)``, ``(..., 3, 3)`` or ``(..., 3)`` and broadcasts over the leading
 axes. Euler orders are strings of three distinct axes such as ``"ZYX"``: the angles are applied as intrinsic
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
+TWO_PI = 2.0 * np.pi
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
 
 
@@ -17,6 +19,25 @@ def _order(order: str) -> tuple[int, int, int]:
     if len(o) != 3 or set(o) - set(_AXIS) or len(set(o)) != 3:
         raise ValueError(f"Euler order must be three distinct axes of XYZ, got {order!r}")
     return _AXIS[o[0]], _AXIS[o[1]], _AXIS[o[2]]
+
+
+def wrap_angle(x):
+    """Angles (...,) wrapped into (-pi, pi], radians: pi stays pi, as atan2 gives it."""
+    r = np.pi - (np.pi - np.asarray(x, float)) % TWO_PI
+    # a hair above pi: the remainder of a tiny negative (pi - x) rounds to a whole turn and r to -pi
+    return np.where(r == -np.pi, np.pi, r)[()]
+
+
+def is_rotation(m, tol: float = 1e-6) -> np.ndarray:
+    """Matrices (..., 3, 3) -> (...,) True where orthonormal to ``tol`` (every entry of M^T M - I) with a
+    positive determinant; NaN or infinity is never a rotation."""
+    m = np.asarray(m, float)
+    off = np.abs(np.einsum("...ki,...kj->...ij", m, m) - np.eye(3)).max(axis=(-2, -1))
+    # the determinant written out: np.linalg.det's LAPACK call per 3x3 costs more than the arithmetic
+    det = (m[..., 0, 0] * (m[..., 1, 1] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 1])
+           - m[..., 0, 1] * (m[..., 1, 0] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 0])
+           + m[..., 0, 2] * (m[..., 1, 0] * m[..., 2, 1] - m[..., 1, 1] * m[..., 2, 0]))
+    return (off <= tol) & (det > 0)
 
 
 def axis_matrix(axis: int, angle) -> np.ndarray:
@@ -119,18 +140,49 @@ def quat_to_matrix(q) -> np.ndarray:
     return m
 
 
-def matrix_to_quat(m) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) -> unit quaternions (..., 4) with w >= 0.
+def matrix_to_quat(m, out=None) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) -> unit quaternions (..., 4) with w >= 0; written into ``out`` (..., 4) when
+    given (it may be a strided view, e.g. one joint's slot of (N, 3, 4)).
 
-    Shepperd's method: each matrix uses the largest of w, x, y, z as the pivot, so 180-degree turns stay exact."""
+    Shepperd's method: each matrix uses the largest of w, x, y, z as the pivot, so 180-degree turns stay exact.
+    Most rotations a body makes turn by less than ~120 degrees and have w as their pivot: every row is done in one
+    straight pass over component arrays with w as the pivot, and only the rest are redone, gathered per pivot
+    (fancy indexing costs more than the arithmetic)."""
     m = np.asarray(m, float)
     shape = m.shape[:-2]
     m = m.reshape(-1, 3, 3)
+    flat = out is not None and out.ndim == 2
+    q = out if flat else np.empty((len(m), 4))
     m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
-    t = np.stack([m00 + m11 + m22, m00 - m11 - m22, m11 - m00 - m22, m22 - m00 - m11], axis=-1)
+    t = m00 + m11 + m22
+    r = np.sqrt(np.maximum(1.0 + t, 1e-300))  # = 4 |w| / 2
+    inv = 0.5 / r
+    w = 0.5 * r
+    x = (m[:, 2, 1] - m[:, 1, 2]) * inv
+    y = (m[:, 0, 2] - m[:, 2, 0]) * inv
+    z = (m[:, 1, 0] - m[:, 0, 1]) * inv
+    norm = np.sqrt(w * w + x * x + y * y + z * z)
+    q[:, 0], q[:, 1], q[:, 2], q[:, 3] = w / norm, x / norm, y / norm, z / norm
+    # w is the pivot where the trace beats every diagonal entry's x/y/z candidate (1 + t >= 1 + 2 m_ii - t)
+    hard = np.flatnonzero((t < 2.0 * m00 - t) | (t < 2.0 * m11 - t) | (t < 2.0 * m22 - t))
+    if len(hard):
+        q[hard] = _other_pivots(m[hard])
+    if flat:
+        return q
+    q = q.reshape(shape + (4,))
+    if out is None:
+        return q
+    out[...] = q
+    return out
+
+
+def _other_pivots(m) -> np.ndarray:
+    """matrix_to_quat of (N, 3, 3) matrices whose largest component is x, y or z."""
+    m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
+    t = np.stack([m00 - m11 - m22, m11 - m00 - m22, m22 - m00 - m11], axis=-1)
     best = np.argmax(t, axis=-1)
     q = np.empty((len(m), 4))
-    for k in range(4):
+    for k in range(3):
         sel = np.flatnonzero(best == k)
         if not len(sel):
             continue
@@ -140,16 +192,14 @@ def matrix_to_quat(m) -> np.ndarray:
         d21, d02, d10 = a[:, 2, 1] - a[:, 1, 2], a[:, 0, 2] - a[:, 2, 0], a[:, 1, 0] - a[:, 0, 1]
         s01, s02, s12 = a[:, 0, 1] + a[:, 1, 0], a[:, 0, 2] + a[:, 2, 0], a[:, 1, 2] + a[:, 2, 1]
         if k == 0:
-            q[sel] = np.stack([0.5 * r, d21 * inv, d02 * inv, d10 * inv], -1)
-        elif k == 1:
             q[sel] = np.stack([d21 * inv, 0.5 * r, s01 * inv, s02 * inv], -1)
-        elif k == 2:
+        elif k == 1:
             q[sel] = np.stack([d02 * inv, s01 * inv, 0.5 * r, s12 * inv], -1)
         else:
             q[sel] = np.stack([d10 * inv, s02 * inv, s12 * inv, 0.5 * r], -1)
     q *= np.where(q[:, :1] < 0, -1.0, 1.0)
     q /= np.linalg.norm(q, axis=-1, keepdims=True)
-    return q.reshape(shape + (4,))
+    return q
 
 
 def axis_quat(axis: int, angle) -> np.ndarray:

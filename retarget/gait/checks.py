@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from rig import Clip
+from rig.rotation import wrap_angle
 
 from .phases import FLAT, HEEL_OFF, HEEL_ROCKER, LEFT, SWING
 
@@ -94,10 +95,6 @@ def _sagittal(v, frame):
     return np.arctan2(local[:, 1], local[:, 2])
 
 
-def _wrap(a):
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
-
-
 def clinical_angles(clip: Clip, side: str = "l") -> dict:
     """Anatomical sagittal angles (F,) rad of one leg, the way gait laboratories report them, from the clip's
     joint positions and segment frames (so a rest pose that is not anatomically neutral does not shift them):
@@ -118,9 +115,9 @@ def clinical_angles(clip: Clip, side: str = "l") -> dict:
     shank = p[f"{side}_talocrural"] - p[f"{side}_knee"]
     foot = p[f"{side}_metatarsophalangeal"] - heel
     r_thigh, r_shank = r[f"{side}_hip"], r[f"{side}_knee"]
-    return {"hip": _wrap(_sagittal(thigh, r["sacroiliac"]) + 0.5 * np.pi),
-            "knee": _wrap(_sagittal(thigh, r_thigh) - _sagittal(shank, r_thigh)),
-            "ankle": _wrap(_sagittal(-shank, r_shank) - _sagittal(foot, r_shank) - 0.5 * np.pi)}
+    return {"hip": wrap_angle(_sagittal(thigh, r["sacroiliac"]) + 0.5 * np.pi),
+            "knee": wrap_angle(_sagittal(thigh, r_thigh) - _sagittal(shank, r_thigh)),
+            "ankle": wrap_angle(_sagittal(-shank, r_shank) - _sagittal(foot, r_shank) - 0.5 * np.pi)}
 
 
 def gait_events(result, side: str = "l") -> dict:

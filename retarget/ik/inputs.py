@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from rig.rotation import quat_to_matrix
+from rig.rotation import is_rotation, quat_to_matrix
 
 from ..errors import RetargetError
 
@@ -44,12 +44,7 @@ def first_non_rotation(o: np.ndarray) -> int:
     positive), or -1 when all are."""
     if not len(o):
         return -1
-    off = np.abs(np.einsum("nki,nkj->nij", o, o) - np.eye(3)).max(axis=(1, 2))
-    # the determinant written out: np.linalg.det's LAPACK call per 3x3 costs more than the arithmetic
-    det = (o[:, 0, 0] * (o[:, 1, 1] * o[:, 2, 2] - o[:, 1, 2] * o[:, 2, 1])
-           - o[:, 0, 1] * (o[:, 1, 0] * o[:, 2, 2] - o[:, 1, 2] * o[:, 2, 0])
-           + o[:, 0, 2] * (o[:, 1, 0] * o[:, 2, 1] - o[:, 1, 1] * o[:, 2, 0]))
-    bad = (off > 1e-6) | (det < 0)
+    bad = ~is_rotation(o)
     return int(np.argmax(bad)) if bad.any() else -1
 
 

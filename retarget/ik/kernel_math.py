@@ -1,4 +1,7 @@
-"""Scalar helpers of the compiled solver (:mod:`.kernel`): angle wrapping, Euler angles within limits, quaternions.
+"""Scalar helpers of the compiled solver (:mod:`.kernel`): angle wrapping, Euler angles within limits, quaternions,
+the rotation check. Each is the one compiled copy of a numpy function in :mod:`rig.rotation` (``wrap`` of
+``wrap_angle``, ``quat_into`` of ``matrix_to_quat``, ``is_rotation`` of ``is_rotation``), held to it by
+tests/retarget/test_ik_kernel_math.py.
 
 Every function here is compiled without numba's reference counting (``_nrt=False``): they are called once or more
 per target, and counting the references of the arrays they are handed costs two atomic operations an array a call,
@@ -32,8 +35,10 @@ def mod2pi(x):
 
 @jit
 def wrap(x):
-    """x wrapped into [-pi, pi), as spherical.wrap."""
-    return mod2pi(x + math.pi) - math.pi
+    """x wrapped into (-pi, pi], bit for bit as rig.rotation.wrap_angle."""
+    r = math.pi - mod2pi(math.pi - x)
+    # a hair above pi: the remainder of a tiny negative (pi - x) rounds to a whole turn and r to -pi
+    return math.pi if r == -math.pi else r
 
 
 @jit_inline
@@ -127,7 +132,7 @@ def quat_into(m, q, row, j):
 
 @jit
 def is_rotation(m, row):
-    """inputs.rotations' check of goal row ``row``: orthonormal to 1e-6 and determinant positive (NaN fails)."""
+    """rig.rotation.is_rotation of goal row ``row``: orthonormal to 1e-6 and determinant positive (NaN fails)."""
     for i in range(3):
         for j in range(3):
             d = m[row, 0, i] * m[row, 0, j] + m[row, 1, i] * m[row, 1, j] + m[row, 2, i] * m[row, 2, j]
@@ -136,4 +141,4 @@ def is_rotation(m, row):
     det = (m[row, 0, 0] * (m[row, 1, 1] * m[row, 2, 2] - m[row, 1, 2] * m[row, 2, 1])
            - m[row, 0, 1] * (m[row, 1, 0] * m[row, 2, 2] - m[row, 1, 2] * m[row, 2, 0])
            + m[row, 0, 2] * (m[row, 1, 0] * m[row, 2, 1] - m[row, 1, 1] * m[row, 2, 0]))
-    return det >= 0
+    return det > 0

@@ -201,9 +201,8 @@ def choose(fa, fb, fc, e, table, toff, has_pref, pref, rx, ry, keyf, bits, out):
     nm = mx * mx + my * my
     if nm >= 1e-2:
         inv = 1.0 / math.sqrt(nm)
+        # atan2's (-pi, pi] is already wrap's range
         out[0], out[1], out[2] = math.atan2(my, mx), mx * inv, my * inv
-        if out[0] >= math.pi:            # wrap's [-pi, pi)
-            out[0] -= TWO_PI
         return True
     turn = math.atan2(rx[b0] * ry[b1] - ry[b0] * rx[b1], rx[b0] * rx[b1] + ry[b0] * ry[b1])
     if turn < 0.0:

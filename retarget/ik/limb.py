@@ -13,7 +13,6 @@ exactly what rig.fk takes (world(j) = world(parent) @ T(offset_j) @ R_j), ready 
 """
 from __future__ import annotations
 
-import math
 import os
 
 import numpy as np
@@ -23,10 +22,8 @@ from rig.skeleton import Skeleton
 
 from ..errors import RetargetError
 from . import compiled
-from .fast import ScalarLimb, is_rotation, solve_one
-from .inputs import one_orientation, points, rotation_between, rotations
+from .inputs import points, rotation_between, rotations
 from .inputs import targets as targets_of
-from .quat import to_quat
 from .solveinfo import SolveInfo
 from .spherical import SphericalLimits
 from .srs import SRSChain, at, hinge_matrix
@@ -121,9 +118,6 @@ class Limb:
             projection = self._natural_projection(probe)
         self.chain = SRSChain(off[m], off[e], hl[0], hl[1], projection, self.side)
         self.end_zero = self.end_limits.matrix(self.end_limits.clip(np.zeros((3, 1)))[:, 0])
-        # the scalar path knows the interval rule only, not the pinned-axis one
-        self._fast_ok = self.root_limits.pinned is None and self.end_limits.pinned is None
-        self._scalar = None
         # the kernel knows the interval rule only: a pinned root always needs numpy, a pinned end only where it
         # moves with the swivel (with an orientation)
         self._compiled = compiled.CompiledLimb(self) if backend == "numba" and self.root_limits.pinned is None \
@@ -184,13 +178,6 @@ class Limb:
         return self._solve_numpy(targets, orientations, aim, axis, swivel, reference, base)
 
     def _solve_numpy(self, targets, orientations, aim, axis, swivel, reference, base):
-        if aim is None and reference is None and base is None and self._fast_ok and np.shape(targets) == (3,):
-            t = targets.tolist() if isinstance(targets, np.ndarray) and targets.dtype == float else \
-                [float(x) for x in targets]
-            if all(map(math.isfinite, t)):
-                out = self._solve_fast(t, orientations, swivel)
-                if out is not None:
-                    return out
         t = targets_of(targets)
         single = t.ndim == 1
         g = t.reshape(-1, 3)
@@ -247,28 +234,6 @@ class Limb:
                 pb = _merge(pb, pb2, take)
                 psi, feasible = np.where(take, psi2, psi), feasible | take
         return self._finish(pb, psi, feasible)
-
-    def _solve_fast(self, t, orientations, swivel):
-        if self._scalar is None:
-            self._scalar = ScalarLimb(self)
-        goal = None
-        if orientations is not None:
-            o = one_orientation(orientations)
-            if o is None:
-                return None
-            goal = o.tolist()
-            if not is_rotation(goal):
-                return None  # the batch path explains what is wrong with it
-        if swivel is not None and np.ndim(swivel) != 0:
-            return None
-        out = solve_one(self._scalar, t, goal, swivel)
-        if out is None:
-            return None
-        (q1, qh, q2), (reached, miss, ok, psi, (a1, ah, a2), err, ori) = out
-        # flat tuples make arrays faster than nested ones
-        return np.array(q1 + qh + q2).reshape(3, 4), SolveInfo(
-            np.bool_(reached), np.float64(miss), np.bool_(ok), np.float64(psi), np.array(a1 + ah + a2).reshape(3, 3),
-            np.float64(err), np.float64(ori))
 
     def _problem(self, g, orientations, aim, axis, reference, base, other: bool = False) -> "_Problem":
         """Everything up to the swivel choice: targets in the base frame, hinge angle, swivel families."""
@@ -339,9 +304,9 @@ class Limb:
             r2[fix2] = self.end_limits.matrix(ang2[fix2])
         limits_ok = feasible & (v1 + v2 <= 1e-9)
         q = np.empty((n, 3, 4))
-        to_quat(r1, q[:, 0])
+        matrix_to_quat(r1, q[:, 0])
         if goal is not None or fix2.any():
-            to_quat(r2, q[:, 2])
+            matrix_to_quat(r2, q[:, 2])
         else:
             q[:, 2] = matrix_to_quat(self.end_zero)
         q[:, 1, 0], q[:, 1, 1], q[:, 1, 2:] = np.cos(0.5 * theta), np.sin(0.5 * theta), 0.0

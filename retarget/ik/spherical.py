@@ -17,11 +17,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rig.rotation import axis_matrix
+from rig.rotation import TWO_PI, axis_matrix
 
 from ..errors import RetargetError
 
-TWO_PI = 2.0 * np.pi
 _AXES = {"X": 0, "Y": 1, "Z": 2}
 
 
@@ -30,11 +29,6 @@ def parse_order(order: str) -> tuple[int, int, int]:
     if len(o) != 3 or set(o) - set(_AXES) or len(set(o)) != 3:
         raise RetargetError(f"Euler order must be three distinct axes of XYZ, got {order!r}")
     return _AXES[o[0]], _AXES[o[1]], _AXES[o[2]]
-
-
-def wrap(x):
-    """Angles wrapped into [-pi, pi)."""
-    return (np.asarray(x) + np.pi) % TWO_PI - np.pi
 
 
 @dataclass

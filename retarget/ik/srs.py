@@ -21,9 +21,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import RetargetError
+from rig.rotation import TWO_PI, wrap_angle
 
-TWO_PI = 2.0 * np.pi
+from ..errors import RetargetError
 _EPS = 1e-12
 
 
@@ -100,7 +100,7 @@ class SRSChain:
         lo, span = self.hinge_lower, self.hinge_span
         if span >= TWO_PI:
             both = w > 1e-9
-            return wrap_pm(self.phi + np.where(other & both, -w, w)), both
+            return wrap_angle(self.phi + np.where(other & both, -w, w)), both
         r1 = (self.phi + w - lo) % TWO_PI
         r2 = (self.phi - w - lo) % TWO_PI
         # distance outside the interval, measured to its nearer end around the circle
@@ -221,10 +221,6 @@ def _outer_sum(a, b, c, d, sign: float = 1.0):
     else:
         out -= t
     return out
-
-
-def wrap_pm(x):
-    return (np.asarray(x) + np.pi) % TWO_PI - np.pi
 
 
 def hinge_matrix(theta):

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .spherical import TWO_PI, wrap
+from rig.rotation import TWO_PI, wrap_angle
 
 _EPS = 1e-14
 _ARC = 1e-12
@@ -92,7 +92,7 @@ def choose_swivel(joints, n: int, preferred=None, table=None):
     table      the joints' combined sign table (:func:`joint_table`), when the caller keeps it
     Returns psi (N,) and feasible (N,) bool (False: no angle satisfies every limit; psi is the least-violating one).
     """
-    pref = None if preferred is None else wrap(np.broadcast_to(np.asarray(preferred, float), (n,)))
+    pref = None if preferred is None else wrap_angle(np.broadcast_to(np.asarray(preferred, float), (n,)))
     joints = [jt for jt in joints if not jt[0].unlimited]
     if not joints or n == 0:
         return (np.zeros(n) if pref is None else pref.copy()), np.ones(n, bool)
@@ -157,7 +157,7 @@ def choose_swivel(joints, n: int, preferred=None, table=None):
     feasible = whole | (best_len > 0)
 
     if pref is None:
-        psi = np.where(whole, 0.0, wrap(ends[rows, best] - 0.5 * best_len))
+        psi = np.where(whole, 0.0, wrap_angle(ends[rows, best] - 0.5 * best_len))
     else:
         psi = pref.copy()
         bad = ~whole & feasible & ~table[_key_at(fa, fb, fc, pref)]
@@ -166,12 +166,12 @@ def choose_swivel(joints, n: int, preferred=None, table=None):
             p = pref[bad][:, None]
             e, ln = ends[bad], run[bad]
             st = e - ln
-            ds = np.where(ln > 0, np.abs(wrap(p - st)), np.inf)
-            de = np.where(ln > 0, np.abs(wrap(p - e)), np.inf)
+            ds = np.where(ln > 0, np.abs(wrap_angle(p - st)), np.inf)
+            de = np.where(ln > 0, np.abs(wrap_angle(p - e)), np.inf)
             use_end = de < ds
             j = np.argmin(np.minimum(ds, de), axis=1)
             r = np.arange(len(j))
-            psi[bad] = wrap(np.where(use_end[r, j], e[r, j], st[r, j]))
+            psi[bad] = wrap_angle(np.where(use_end[r, j], e[r, j], st[r, j]))
 
     stuck = ~feasible
     if stuck.any():
@@ -180,7 +180,7 @@ def choose_swivel(joints, n: int, preferred=None, table=None):
         ring = np.broadcast_to(np.linspace(-np.pi, np.pi, 12, endpoint=False), (int(stuck.sum()), 12))
         cand = np.concatenate([starts[stuck], (starts + 0.5 * lengths)[stuck], ring], axis=1)
         v = violation(sub, cand)
-        psi[stuck] = wrap(cand[np.arange(len(cand)), np.argmin(v, axis=1)])
+        psi[stuck] = wrap_angle(cand[np.arange(len(cand)), np.argmin(v, axis=1)])
     return psi, feasible
 
 
@@ -209,12 +209,12 @@ def pinned_swivel(joints, which: int, n: int, preferred=None):
     w = np.arccos(np.where(np.abs(ratio) <= 1.0, ratio, np.nan))
     # where the pin cannot be met, the swivel that comes closest (|entry| smallest) stands in for the roots
     near = np.where(np.abs(c + r) < np.abs(c - r), d, d + np.pi)
-    cand = wrap(np.stack([d + w, d - w, near], axis=1))
+    cand = wrap_angle(np.stack([d + w, d - w, near], axis=1))
     cand[:, 2] = np.where(np.isnan(w), cand[:, 2], cand[:, 0])
     cand = np.where(np.isnan(cand), cand[:, 2:3], cand)
     v = violation(joints, cand)
     pref = np.zeros(n) if preferred is None else np.broadcast_to(np.asarray(preferred, float), (n,))
-    gap = np.abs(wrap(cand - pref[:, None]))
+    gap = np.abs(wrap_angle(cand - pref[:, None]))
     ok = v <= 1e-10
     pick = np.argmin(np.where(ok, gap, TWO_PI + v), axis=1)
     rows = np.arange(n)

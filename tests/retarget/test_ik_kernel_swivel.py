@@ -10,15 +10,12 @@ import math
 import numpy as np
 import pytest
 
+from rig.rotation import wrap_angle as wrap
 from retarget.ik.kernel_swivel import choose
 
 K = 1 << 16
 GRID = -math.pi + 2 * math.pi * np.arange(K) / K
 STEP = 2 * math.pi / K
-
-
-def wrap(x):
-    return (x + math.pi) % (2 * math.pi) - math.pi
 
 
 def kernel(fa, fb, fc, table, pref=None):

@@ -3,8 +3,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from rig.rotation import (euler_to_matrix, matrix_to_euler, matrix_to_quat, quat_from_axis_angle, quat_from_euler,
-                          quat_mul, quat_rotate, quat_slerp, quat_to_axis_angle, quat_to_euler, quat_to_matrix)
+from rig.rotation import (euler_to_matrix, is_rotation, matrix_to_euler, matrix_to_quat, quat_from_axis_angle,
+                          quat_from_euler, quat_mul, quat_rotate, quat_slerp, quat_to_axis_angle, quat_to_euler,
+                          quat_to_matrix, wrap_angle)
 
 ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
 angles = arrays(np.float64, (8, 3), elements=st.floats(-np.pi, np.pi, allow_nan=False))
@@ -81,3 +82,41 @@ def test_slerp_moves_at_constant_angular_rate():
     assert np.allclose(ang, 2.0 * t)
     # the shorter arc: -b is the same rotation
     assert np.allclose(quat_to_matrix(quat_slerp(a, -b, 0.5)), quat_to_matrix(quat_from_axis_angle([0, 1, 0], 1.0)))
+
+
+def test_matrix_to_quat_for_small_and_half_turns_into_a_strided_slot():
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(3000, 4))
+    q[:1000, 0] = 0.0            # half turns: w is never the pivot
+    q[1000:2000, 0] += 4.0       # small turns: w always is
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    m = quat_to_matrix(q)
+    for rows in (slice(0, 3000), slice(1000, 3000), slice(0, 1000), slice(1000, 2000)):
+        out = np.full((len(q[rows]), 3, 4), np.nan)
+        got = matrix_to_quat(m[rows], out[:, 1])
+        assert np.shares_memory(got, out)
+        assert np.abs(out[:, 1] - matrix_to_quat(m[rows])).max() == 0.0 and np.isnan(out[:, 0]).all()
+        # the same rotation, w >= 0
+        assert np.abs(quat_to_matrix(got) - m[rows]).max() < 1e-14 and (got[:, 0] >= 0).all()
+
+
+def test_wrap_angle_is_into_minus_pi_exclusive_pi_inclusive():
+    x = np.array([0.0, np.pi, -np.pi, 3 * np.pi, -3 * np.pi, 2 * np.pi, np.nextafter(np.pi, 4), 0.5 - 6 * np.pi])
+    w = wrap_angle(x)
+    assert np.all((w > -np.pi) & (w <= np.pi))
+    assert np.allclose(w, [0.0, np.pi, np.pi, np.pi, np.pi, 0.0, np.pi, 0.5], atol=1e-12)
+    assert np.isnan(wrap_angle(np.nan)) and np.ndim(wrap_angle(1.0)) == 0
+    rng = np.random.default_rng(4)
+    a = rng.uniform(-50, 50, 1000)
+    assert np.allclose(np.exp(1j * wrap_angle(a)), np.exp(1j * a))     # the same angle, one turn representative
+
+
+def test_is_rotation_checks_orthonormal_right_handed_and_finite():
+    r = euler_to_matrix(np.random.default_rng(5).uniform(-3, 3, (50, 3)))
+    assert is_rotation(r).all() and is_rotation(r[0]).shape == ()
+    assert not is_rotation(-r).any()                        # reflections
+    assert not is_rotation(r * 1.001).any()                 # not orthonormal
+    bad = r.copy()
+    bad[:, 0, 0] = np.nan
+    assert not is_rotation(bad).any()
+

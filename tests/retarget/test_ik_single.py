@@ -1,18 +1,16 @@
-"""The single-target scalar path gives the batch path's answer (same swivel rule, same rotations, same flags)."""
+"""One target answers as its row of a batch (same swivel rule, rotations and flags), on both backends; on the
+kernel, the single-target path (no batch set-up) serves the common case."""
 import numpy as np
 import pytest
 
 from rig import humanoid
 from rig.rotation import euler_to_matrix
 from retarget.ik import Limb
-from retarget.ik.fast import ScalarLimb, solve_one
 
 from .test_ik_limb import random_poses
 
-
 # every test here runs on both backends: the compiled kernel and the numpy reference path
 pytestmark = pytest.mark.usefixtures("both_backends")
-
 
 SK = humanoid(1)
 LIMBS = [("l_hip", "l_knee", "l_talocrural"), ("r_hip", "r_knee", "r_talocrural"),
@@ -31,17 +29,17 @@ def test_single_target_matches_the_batch(names, mode):
     g = np.vstack([g0, euler_to_matrix(rng.uniform(-1.0, 1.0, (n // 2, 3)))]) if mode == "orientation" else None
     sw = rng.uniform(-np.pi, np.pi, n) if mode == "requested" else None
     qb, ib = limb.solve(x, g, swivel=sw)
-    sl = ScalarLimb(limb)
-    scalar = 0
+    served = 0
     for i in range(n):
-        out = solve_one(sl, x[i].tolist(), None if g is None else g[i].tolist(), None if sw is None else sw[i])
         q, info = limb.solve(x[i], None if g is None else g[i], swivel=None if sw is None else sw[i])
-        # whichever path served it, one target answers as its row of the batch
         diff = np.minimum(np.abs(q - qb[i]).max(axis=1), np.abs(q + qb[i]).max(axis=1))  # q and -q: one rotation
         assert diff.max() < 1e-9
         assert bool(info.reached) == ib.reached[i] and bool(info.limits_ok) == ib.limits_ok[i]
         assert abs(info.error - ib.error[i]) < 1e-9
-        if out is not None:
-            scalar += 1
-            assert np.abs(np.array(out[0]) - q).max() < 1e-12
-    assert scalar >= n // 4   # the scalar path serves the common case
+        if limb._compiled is not None:
+            one = limb._compiled.one(x[i].tolist(), None if g is None else g[i], None if sw is None else sw[i])
+            if one is not None:
+                served += 1
+                assert np.abs(one[0] - q).max() < 1e-12
+    if limb.backend == "numba":
+        assert served >= n // 4   # the kernel's single-target path serves the common case
