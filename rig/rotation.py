@@ -1,10 +1,12 @@
-"""Rotations, batch-first: quaternions (w, x, y, z), 3x3 matrices and intrinsic Tait-Bryan Euler angles; angle
-wrapping and the rotation-matrix check.
+"""Rotations, batch-first: quaternions (w, x, y, z), 3x3 matrices and Tait-Bryan Euler angles; angle wrapping and
+the rotation-matrix check.
 
 Every function takes arrays shaped ``(..., 4)``, ``(..., 3, 3)`` or ``(..., 3)`` and broadcasts over the leading
-axes. Euler orders are strings of three distinct axes such as ``"ZYX"``: the angles are applied as intrinsic
-rotations in the listed order, ``R = R_Z(a0) @ R_Y(a1) @ R_X(a2)``, which is how BVH reads its channels.
-Angles are radians.
+axes. Euler orders are strings of three distinct axes, read as scipy's ``Rotation.from_euler`` reads them:
+uppercase is intrinsic, ``"ZYX"``: ``R = R_Z(a0) @ R_Y(a1) @ R_X(a2)`` (each turn about the axes as already
+turned; how BVH reads its channels); lowercase is extrinsic, ``"zyx"``: the same axes fixed in the parent frame,
+``R = R_X(a2) @ R_Y(a1) @ R_Z(a0)``, which is the intrinsic ``"XYZ"`` of the reversed angles. Mixed case is an
+error. Angles are radians.
 """
 from __future__ import annotations
 
@@ -14,11 +16,21 @@ TWO_PI = 2.0 * np.pi
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
 
 
-def _order(order: str) -> tuple[int, int, int]:
-    o = order.upper()
-    if len(o) != 3 or set(o) - set(_AXIS) or len(set(o)) != 3:
-        raise ValueError(f"Euler order must be three distinct axes of XYZ, got {order!r}")
-    return _AXIS[o[0]], _AXIS[o[1]], _AXIS[o[2]]
+def euler_axes(order: str) -> tuple[tuple[int, int, int], bool]:
+    """An Euler order -> (its axes (0, 1, 2) in the listed order, extrinsic). ValueError for anything but three
+    distinct axes of XYZ all upper- (intrinsic) or all lowercase (extrinsic)."""
+    o = order.upper() if isinstance(order, str) else ""
+    if len(o) != 3 or set(o) - set(_AXIS) or len(set(o)) != 3 or order not in (o, o.lower()):
+        raise ValueError(f"Euler order must be three distinct axes of XYZ, all uppercase (intrinsic) or all "
+                         f"lowercase (extrinsic), got {order!r}")
+    return (_AXIS[o[0]], _AXIS[o[1]], _AXIS[o[2]]), order == o.lower()
+
+
+def _intrinsic(order: str) -> tuple[tuple[int, int, int], bool]:
+    """The intrinsic axes that give ``order``'s rotations, and whether the angles must be reversed for them (an
+    extrinsic order is the intrinsic one of its axes reversed, applied to the reversed angles)."""
+    axes, extrinsic = euler_axes(order)
+    return (axes[::-1], True) if extrinsic else (axes, False)
 
 
 def wrap_angle(x):
@@ -55,17 +67,27 @@ def axis_matrix(axis: int, angle) -> np.ndarray:
 
 
 def euler_to_matrix(angles, order: str = "XYZ") -> np.ndarray:
-    """Intrinsic Euler angles (..., 3) in ``order`` -> rotation matrices (..., 3, 3)."""
+    """Euler angles (..., 3) in ``order`` (uppercase intrinsic, lowercase extrinsic) -> rotation matrices
+    (..., 3, 3)."""
     angles = np.asarray(angles, float)
-    a, b, c = _order(order)
+    (a, b, c), rev = _intrinsic(order)
+    if rev:
+        angles = angles[..., ::-1]
     return axis_matrix(a, angles[..., 0]) @ axis_matrix(b, angles[..., 1]) @ axis_matrix(c, angles[..., 2])
 
 
 def matrix_to_euler(m, order: str = "XYZ") -> np.ndarray:
-    """Rotation matrices (..., 3, 3) -> intrinsic Euler angles (..., 3) in ``order``; the middle angle is in
-    [-pi/2, pi/2]. At gimbal lock the last angle is set to zero."""
+    """Rotation matrices (..., 3, 3) -> Euler angles (..., 3) in ``order`` (uppercase intrinsic, lowercase
+    extrinsic); the middle angle is in [-pi/2, pi/2]. At gimbal lock the angle of the turn applied first to a
+    vector is set to zero (the last of an intrinsic triple, the first of an extrinsic one)."""
+    (i, j, k), rev = _intrinsic(order)
+    if rev:
+        return _matrix_to_intrinsic(m, i, j, k)[..., ::-1]
+    return _matrix_to_intrinsic(m, i, j, k)
+
+
+def _matrix_to_intrinsic(m, i, j, k) -> np.ndarray:
     m = np.asarray(m, float)
-    i, j, k = _order(order)
     s = 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
     sb = np.clip(s * m[..., i, k], -1.0, 1.0)
     cb = np.hypot(m[..., i, i], m[..., i, j])
@@ -212,9 +234,12 @@ def axis_quat(axis: int, angle) -> np.ndarray:
 
 
 def quat_from_euler(angles, order: str = "XYZ") -> np.ndarray:
-    """Intrinsic Euler angles (..., 3) -> quaternions (..., 4), as a product of three axis turns."""
+    """Euler angles (..., 3) in ``order`` (uppercase intrinsic, lowercase extrinsic) -> quaternions (..., 4), as a
+    product of three axis turns, w >= 0."""
     angles = np.asarray(angles, float)
-    a, b, c = _order(order)
+    (a, b, c), rev = _intrinsic(order)
+    if rev:
+        angles = angles[..., ::-1]
     q = quat_mul(quat_mul(axis_quat(a, angles[..., 0]), axis_quat(b, angles[..., 1])), axis_quat(c, angles[..., 2]))
     return np.where(q[..., :1] < 0, -q, q)
 

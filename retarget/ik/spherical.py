@@ -17,18 +17,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rig.rotation import TWO_PI, axis_matrix
+from rig.rotation import TWO_PI, axis_matrix, euler_axes
 
 from ..errors import RetargetError
 
-_AXES = {"X": 0, "Y": 1, "Z": 2}
-
 
 def parse_order(order: str) -> tuple[int, int, int]:
-    o = order.upper()
-    if len(o) != 3 or set(o) - set(_AXES) or len(set(o)) != 3:
-        raise RetargetError(f"Euler order must be three distinct axes of XYZ, got {order!r}")
-    return _AXES[o[0]], _AXES[o[1]], _AXES[o[2]]
+    """An intrinsic Euler order ("XZY") -> its axes. Limits are read as intrinsic angles only: a lowercase
+    (extrinsic, as scipy reads it) order is refused rather than reinterpreted."""
+    try:
+        axes, extrinsic = euler_axes(order)
+    except ValueError as e:
+        raise RetargetError(str(e)) from None
+    if extrinsic:
+        raise RetargetError(f"joint limits are read as intrinsic Euler angles: give the order in uppercase, got "
+                            f"{order!r} (lowercase is extrinsic)")
+    return axes
 
 
 @dataclass

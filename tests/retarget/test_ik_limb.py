@@ -395,3 +395,11 @@ def test_a_two_axis_end_joint_fixes_the_swivel_exactly():
     assert np.abs(matrix_to_euler(quat_to_matrix(q[:, 2]), ORDER)[:, 2]).max() < 1e-12   # no twist at all
     q1, i1 = limb.solve(x[0], g0[0])
     assert np.allclose(q1, q[0]) and bool(i1.ok)
+
+
+def test_limit_orders_must_be_intrinsic():
+    # a lowercase order is extrinsic (as scipy reads it): the limits would mean other axes, so it is refused
+    with pytest.raises(RetargetError, match="intrinsic"):
+        Limb(SK, "l_hip", "l_knee", "l_talocrural", orders=("xzy", "XZY"))
+    with pytest.raises(RetargetError, match="three distinct axes"):
+        Limb(SK, "l_hip", "l_knee", "l_talocrural", orders=("XzY", "XZY"))

@@ -1,4 +1,5 @@
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -120,3 +121,50 @@ def test_is_rotation_checks_orthonormal_right_handed_and_finite():
     bad[:, 0, 0] = np.nan
     assert not is_rotation(bad).any()
 
+
+ALL_ORDERS = ORDERS + [o.lower() for o in ORDERS]
+
+
+def test_lowercase_orders_are_extrinsic_the_reversed_intrinsic_order():
+    # extrinsic "zyx" turns about the fixed z, then the fixed y, then the fixed x: R = Rx(a2) Ry(a1) Rz(a0)
+    a = (0.3, -0.7, 1.1)
+    assert np.allclose(euler_to_matrix(a, "zyx"), _rx(1.1) @ _ry(-0.7) @ _rz(0.3))
+    assert np.allclose(euler_to_matrix(a, "xyz"), _rz(1.1) @ _ry(-0.7) @ _rx(0.3))
+    rng = np.random.default_rng(8)
+    e = rng.uniform(-1.2, 1.2, (200, 3))
+    for order in ORDERS:
+        rev = order[::-1]
+        assert np.allclose(euler_to_matrix(e, order.lower()), euler_to_matrix(e[:, ::-1], rev), atol=1e-14)
+        m = euler_to_matrix(e, order)
+        assert np.allclose(matrix_to_euler(m, rev.lower()), matrix_to_euler(m, order)[:, ::-1], atol=1e-12)
+        assert np.allclose(quat_from_euler(e, order.lower()), quat_from_euler(e[:, ::-1], rev), atol=1e-14)
+        assert np.allclose(quat_to_euler(quat_from_euler(e, order.lower()), order.lower()), e, atol=1e-9)
+    # the two readings differ: a user's extrinsic order is not silently taken as intrinsic
+    assert not np.allclose(euler_to_matrix(a, "zyx"), euler_to_matrix(a, "ZYX"))
+
+
+@settings(max_examples=40, deadline=None)
+@given(angles, st.sampled_from(ALL_ORDERS))
+def test_both_cases_round_trip(a, order):
+    m = euler_to_matrix(a, order)
+    assert np.allclose(euler_to_matrix(matrix_to_euler(m, order), order), m, atol=1e-9)
+    assert np.allclose(quat_to_matrix(quat_from_euler(a, order)), m, atol=1e-12)
+
+
+def test_euler_orders_read_as_scipy_reads_them():
+    Rotation = pytest.importorskip("scipy.spatial.transform").Rotation
+    rng = np.random.default_rng(9)
+    e = rng.uniform(-1.3, 1.3, (300, 3))           # away from gimbal lock: one angle triple per rotation
+    for order in ALL_ORDERS:
+        want = Rotation.from_euler(order, e).as_matrix()
+        assert np.allclose(euler_to_matrix(e, order), want, atol=1e-14), order
+        assert np.allclose(matrix_to_euler(want, order), Rotation.from_matrix(want).as_euler(order), atol=1e-10)
+        q = Rotation.from_euler(order, e).as_quat(scalar_first=True)
+        q *= np.where(q[:, :1] < 0, -1.0, 1.0)
+        assert np.allclose(quat_from_euler(e, order), q, atol=1e-14), order
+
+
+@pytest.mark.parametrize("order", ["Zyx", "xYZ", "XXY", "XY", "ABC", "", None])
+def test_mixed_case_or_bad_orders_are_one_clear_error(order):
+    with pytest.raises(ValueError, match="uppercase .intrinsic. or all lowercase .extrinsic."):
+        euler_to_matrix((0.1, 0.2, 0.3), order)
