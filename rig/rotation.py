@@ -1,22 +1,55 @@
-"""Rotations, batch-first: quaternions (w, x, y, z), 3x3 matrices and intrinsic Tait-Bryan Euler angles.
+"""Rotations, batch-first: quaternions (w, x, y, z), 3x3 matrices and Tait-Bryan Euler angles; angle wrapping and
+the rotation-matrix check.
 
 Every function takes arrays shaped ``(..., 4)``, ``(..., 3, 3)`` or ``(..., 3)`` and broadcasts over the leading
-axes. Euler orders are strings of three distinct axes such as ``"ZYX"``: the angles are applied as intrinsic
-rotations in the listed order, ``R = R_Z(a0) @ R_Y(a1) @ R_X(a2)``, which is how BVH reads its channels.
-Angles are radians.
+axes. Euler orders are strings of three distinct axes, read as scipy's ``Rotation.from_euler`` reads them:
+uppercase is intrinsic, ``"ZYX"``: ``R = R_Z(a0) @ R_Y(a1) @ R_X(a2)`` (each turn about the axes as already
+turned; how BVH reads its channels); lowercase is extrinsic, ``"zyx"``: the same axes fixed in the parent frame,
+``R = R_X(a2) @ R_Y(a1) @ R_Z(a0)``, which is the intrinsic ``"XYZ"`` of the reversed angles. Mixed case is an
+error. Angles are radians.
 """
 from __future__ import annotations
 
 import numpy as np
 
+TWO_PI = 2.0 * np.pi
 _AXIS = {"X": 0, "Y": 1, "Z": 2}
 
 
-def _order(order: str) -> tuple[int, int, int]:
-    o = order.upper()
-    if len(o) != 3 or set(o) - set(_AXIS) or len(set(o)) != 3:
-        raise ValueError(f"Euler order must be three distinct axes of XYZ, got {order!r}")
-    return _AXIS[o[0]], _AXIS[o[1]], _AXIS[o[2]]
+def euler_axes(order: str) -> tuple[tuple[int, int, int], bool]:
+    """An Euler order -> (its axes (0, 1, 2) in the listed order, extrinsic). ValueError for anything but three
+    distinct axes of XYZ all upper- (intrinsic) or all lowercase (extrinsic)."""
+    o = order.upper() if isinstance(order, str) else ""
+    if len(o) != 3 or set(o) - set(_AXIS) or len(set(o)) != 3 or order not in (o, o.lower()):
+        raise ValueError(f"Euler order must be three distinct axes of XYZ, all uppercase (intrinsic) or all "
+                         f"lowercase (extrinsic), got {order!r}")
+    return (_AXIS[o[0]], _AXIS[o[1]], _AXIS[o[2]]), order == o.lower()
+
+
+def _intrinsic(order: str) -> tuple[tuple[int, int, int], bool]:
+    """The intrinsic axes that give ``order``'s rotations, and whether the angles must be reversed for them (an
+    extrinsic order is the intrinsic one of its axes reversed, applied to the reversed angles)."""
+    axes, extrinsic = euler_axes(order)
+    return (axes[::-1], True) if extrinsic else (axes, False)
+
+
+def wrap_angle(x):
+    """Angles (...,) wrapped into (-pi, pi], radians: pi stays pi, as atan2 gives it."""
+    r = np.pi - (np.pi - np.asarray(x, float)) % TWO_PI
+    # a hair above pi: the remainder of a tiny negative (pi - x) rounds to a whole turn and r to -pi
+    return np.where(r == -np.pi, np.pi, r)[()]
+
+
+def is_rotation(m, tol: float = 1e-6) -> np.ndarray:
+    """Matrices (..., 3, 3) -> (...,) True where orthonormal to ``tol`` (every entry of M^T M - I) with a
+    positive determinant; NaN or infinity is never a rotation."""
+    m = np.asarray(m, float)
+    off = np.abs(np.einsum("...ki,...kj->...ij", m, m) - np.eye(3)).max(axis=(-2, -1))
+    # the determinant written out: np.linalg.det's LAPACK call per 3x3 costs more than the arithmetic
+    det = (m[..., 0, 0] * (m[..., 1, 1] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 1])
+           - m[..., 0, 1] * (m[..., 1, 0] * m[..., 2, 2] - m[..., 1, 2] * m[..., 2, 0])
+           + m[..., 0, 2] * (m[..., 1, 0] * m[..., 2, 1] - m[..., 1, 1] * m[..., 2, 0]))
+    return (off <= tol) & (det > 0)
 
 
 def axis_matrix(axis: int, angle) -> np.ndarray:
@@ -34,17 +67,27 @@ def axis_matrix(axis: int, angle) -> np.ndarray:
 
 
 def euler_to_matrix(angles, order: str = "XYZ") -> np.ndarray:
-    """Intrinsic Euler angles (..., 3) in ``order`` -> rotation matrices (..., 3, 3)."""
+    """Euler angles (..., 3) in ``order`` (uppercase intrinsic, lowercase extrinsic) -> rotation matrices
+    (..., 3, 3)."""
     angles = np.asarray(angles, float)
-    a, b, c = _order(order)
+    (a, b, c), rev = _intrinsic(order)
+    if rev:
+        angles = angles[..., ::-1]
     return axis_matrix(a, angles[..., 0]) @ axis_matrix(b, angles[..., 1]) @ axis_matrix(c, angles[..., 2])
 
 
 def matrix_to_euler(m, order: str = "XYZ") -> np.ndarray:
-    """Rotation matrices (..., 3, 3) -> intrinsic Euler angles (..., 3) in ``order``; the middle angle is in
-    [-pi/2, pi/2]. At gimbal lock the last angle is set to zero."""
+    """Rotation matrices (..., 3, 3) -> Euler angles (..., 3) in ``order`` (uppercase intrinsic, lowercase
+    extrinsic); the middle angle is in [-pi/2, pi/2]. At gimbal lock the angle of the turn applied first to a
+    vector is set to zero (the last of an intrinsic triple, the first of an extrinsic one)."""
+    (i, j, k), rev = _intrinsic(order)
+    if rev:
+        return _matrix_to_intrinsic(m, i, j, k)[..., ::-1]
+    return _matrix_to_intrinsic(m, i, j, k)
+
+
+def _matrix_to_intrinsic(m, i, j, k) -> np.ndarray:
     m = np.asarray(m, float)
-    i, j, k = _order(order)
     s = 1.0 if (i, j, k) in ((0, 1, 2), (1, 2, 0), (2, 0, 1)) else -1.0
     sb = np.clip(s * m[..., i, k], -1.0, 1.0)
     cb = np.hypot(m[..., i, i], m[..., i, j])
@@ -119,18 +162,49 @@ def quat_to_matrix(q) -> np.ndarray:
     return m
 
 
-def matrix_to_quat(m) -> np.ndarray:
-    """Rotation matrices (..., 3, 3) -> unit quaternions (..., 4) with w >= 0.
+def matrix_to_quat(m, out=None) -> np.ndarray:
+    """Rotation matrices (..., 3, 3) -> unit quaternions (..., 4) with w >= 0; written into ``out`` (..., 4) when
+    given (it may be a strided view, e.g. one joint's slot of (N, 3, 4)).
 
-    Shepperd's method: each matrix uses the largest of w, x, y, z as the pivot, so 180-degree turns stay exact."""
+    Shepperd's method: each matrix uses the largest of w, x, y, z as the pivot, so 180-degree turns stay exact.
+    Most rotations a body makes turn by less than ~120 degrees and have w as their pivot: every row is done in one
+    straight pass over component arrays with w as the pivot, and only the rest are redone, gathered per pivot
+    (fancy indexing costs more than the arithmetic)."""
     m = np.asarray(m, float)
     shape = m.shape[:-2]
     m = m.reshape(-1, 3, 3)
+    flat = out is not None and out.ndim == 2
+    q = out if flat else np.empty((len(m), 4))
     m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
-    t = np.stack([m00 + m11 + m22, m00 - m11 - m22, m11 - m00 - m22, m22 - m00 - m11], axis=-1)
+    t = m00 + m11 + m22
+    r = np.sqrt(np.maximum(1.0 + t, 1e-300))  # = 4 |w| / 2
+    inv = 0.5 / r
+    w = 0.5 * r
+    x = (m[:, 2, 1] - m[:, 1, 2]) * inv
+    y = (m[:, 0, 2] - m[:, 2, 0]) * inv
+    z = (m[:, 1, 0] - m[:, 0, 1]) * inv
+    norm = np.sqrt(w * w + x * x + y * y + z * z)
+    q[:, 0], q[:, 1], q[:, 2], q[:, 3] = w / norm, x / norm, y / norm, z / norm
+    # w is the pivot where the trace beats every diagonal entry's x/y/z candidate (1 + t >= 1 + 2 m_ii - t)
+    hard = np.flatnonzero((t < 2.0 * m00 - t) | (t < 2.0 * m11 - t) | (t < 2.0 * m22 - t))
+    if len(hard):
+        q[hard] = _other_pivots(m[hard])
+    if flat:
+        return q
+    q = q.reshape(shape + (4,))
+    if out is None:
+        return q
+    out[...] = q
+    return out
+
+
+def _other_pivots(m) -> np.ndarray:
+    """matrix_to_quat of (N, 3, 3) matrices whose largest component is x, y or z."""
+    m00, m11, m22 = m[:, 0, 0], m[:, 1, 1], m[:, 2, 2]
+    t = np.stack([m00 - m11 - m22, m11 - m00 - m22, m22 - m00 - m11], axis=-1)
     best = np.argmax(t, axis=-1)
     q = np.empty((len(m), 4))
-    for k in range(4):
+    for k in range(3):
         sel = np.flatnonzero(best == k)
         if not len(sel):
             continue
@@ -140,16 +214,14 @@ def matrix_to_quat(m) -> np.ndarray:
         d21, d02, d10 = a[:, 2, 1] - a[:, 1, 2], a[:, 0, 2] - a[:, 2, 0], a[:, 1, 0] - a[:, 0, 1]
         s01, s02, s12 = a[:, 0, 1] + a[:, 1, 0], a[:, 0, 2] + a[:, 2, 0], a[:, 1, 2] + a[:, 2, 1]
         if k == 0:
-            q[sel] = np.stack([0.5 * r, d21 * inv, d02 * inv, d10 * inv], -1)
-        elif k == 1:
             q[sel] = np.stack([d21 * inv, 0.5 * r, s01 * inv, s02 * inv], -1)
-        elif k == 2:
+        elif k == 1:
             q[sel] = np.stack([d02 * inv, s01 * inv, 0.5 * r, s12 * inv], -1)
         else:
             q[sel] = np.stack([d10 * inv, s02 * inv, s12 * inv, 0.5 * r], -1)
     q *= np.where(q[:, :1] < 0, -1.0, 1.0)
     q /= np.linalg.norm(q, axis=-1, keepdims=True)
-    return q.reshape(shape + (4,))
+    return q
 
 
 def axis_quat(axis: int, angle) -> np.ndarray:
@@ -162,9 +234,12 @@ def axis_quat(axis: int, angle) -> np.ndarray:
 
 
 def quat_from_euler(angles, order: str = "XYZ") -> np.ndarray:
-    """Intrinsic Euler angles (..., 3) -> quaternions (..., 4), as a product of three axis turns."""
+    """Euler angles (..., 3) in ``order`` (uppercase intrinsic, lowercase extrinsic) -> quaternions (..., 4), as a
+    product of three axis turns, w >= 0."""
     angles = np.asarray(angles, float)
-    a, b, c = _order(order)
+    (a, b, c), rev = _intrinsic(order)
+    if rev:
+        angles = angles[..., ::-1]
     q = quat_mul(quat_mul(axis_quat(a, angles[..., 0]), axis_quat(b, angles[..., 1])), axis_quat(c, angles[..., 2]))
     return np.where(q[..., :1] < 0, -q, q)
 
