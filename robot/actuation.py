@@ -11,8 +11,10 @@ from __future__ import annotations
 import numpy as np
 
 from rig.clip import Clip
+from rig.rotation import (axis_quat, matrix_to_euler, quat_identity, quat_mul, quat_normalize, quat_to_matrix,
+                          wrap_angle)
+
 from .profile import Profile
-from rig.rotation import axis_quat, matrix_to_euler, quat_identity, quat_mul, quat_normalize, quat_to_matrix
 
 _NAMES = "XYZ"
 
@@ -40,7 +42,7 @@ def joint_to_actuator_angles(profile: Profile, rotations) -> np.ndarray:
         if len(acts) == 1:
             ax = axes[0]
             out[:, acts[0]] = signs[0] * 2.0 * np.arctan2(qj[:, 1 + ax], qj[:, 0])
-            out[:, acts[0]] = (out[:, acts[0]] + np.pi) % (2 * np.pi) - np.pi
+            out[:, acts[0]] = wrap_angle(out[:, acts[0]])
             continue
         order = axes + [a for a in range(3) if a not in axes]
         e = matrix_to_euler(quat_to_matrix(qj), "".join(_NAMES[a] for a in order[:3]))
