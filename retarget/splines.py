@@ -4,6 +4,7 @@
   control points ``p_k`` with tangents ``s (p_{k+1} - p_{k-1})``, ``s = (1 - tension) / 2``.
 - :func:`kochanek_bartels` is the Kochanek-Bartels (TCB) spline through keyframes at arbitrary times, each key with
   its own tension, continuity and bias; with all three zero it is the Catmull-Rom spline (Cardinal, tension 0).
+  It lives in :mod:`rig.interpolate` (a clip's keyframes need it and rig imports nothing of ours).
 - :class:`ArcLength` tabulates a curve's arc length so it can be traversed by distance rather than by parameter
   (the "double interpolant": a position curve sampled through a distance curve).
 
@@ -13,6 +14,9 @@ parameters and times are ``(N,)`` (or ``(B, N)``). Values are in whatever units 
 from __future__ import annotations
 
 import numpy as np
+
+from rig.errors import RigError
+from rig.interpolate import kochanek_bartels as _kochanek_bartels
 
 from .errors import RetargetError
 
@@ -79,77 +83,14 @@ def cardinal_coefficients(points, tension: float = 0.0) -> np.ndarray:
     return np.einsum("ij,...jd->...id", cardinal_matrix(tension), quads)
 
 
-def _tcb_tangents(t, p, tension, continuity, bias, end_tangent):
-    """Incoming and outgoing tangents (K, D), in value per second, of the Kochanek-Bartels spline."""
-    k = len(t)
-    tension = np.broadcast_to(np.asarray(tension, float), (k,))[:, None]
-    cont = np.broadcast_to(np.asarray(continuity, float), (k,))[:, None]
-    bias = np.broadcast_to(np.asarray(bias, float), (k,))[:, None]
-    dt = np.diff(t)
-    slope = np.diff(p, axis=0) / dt[:, None]  # (K-1, D) chord slopes
-    prev = np.vstack([slope[:1], slope])  # slope into each key (the ends reuse their one chord)
-    nxt = np.vstack([slope, slope[-1:]])  # slope out of each key
-    a = (1 - tension) * (1 + bias)
-    b = (1 - tension) * (1 - bias)
-    # Kochanek & Bartels 1984, eqs. 8-9, written with chord slopes so unequal key spacing keeps the speed continuous
-    # across a key (their eq. 11 adjustment is built in: a slope already divides by its own interval).
-    incoming = 0.5 * (a * (1 - cont) * prev + b * (1 + cont) * nxt)
-    outgoing = 0.5 * (a * (1 + cont) * prev + b * (1 - cont) * nxt)
-    if end_tangent == "zero":
-        incoming[0] = outgoing[0] = incoming[-1] = outgoing[-1] = 0.0
-    elif end_tangent != "natural":
-        raise RetargetError(f"end_tangent must be 'natural' or 'zero', got {end_tangent!r}")
-    return incoming, outgoing
-
-
 def kochanek_bartels(times, values, t, tension=0.0, continuity=0.0, bias=0.0, end_tangent: str = "natural",
                      derivative: int = 0) -> np.ndarray:
-    """Kochanek-Bartels interpolation of keyframes.
-
-    times       (K,) strictly increasing key times, s
-    values      (K,) or (K, D) key values (angles in rad, positions in m, ...)
-    t           (N,) times to evaluate; outside the keys the end values are held
-    tension, continuity, bias: scalars or (K,) per key, each in [-1, 1]; all zero gives Catmull-Rom
-    end_tangent "natural" (the end chord's slope) or "zero" (ease in from and out to rest)
-    derivative  0 for values, 1 for rates (per second), 2 for accelerations
-    Returns (N,) or (N, D) like ``values``.
-    """
-    times = np.asarray(times, float)
-    v = np.asarray(values, float)
-    scalar = v.ndim == 1
-    v = v[:, None] if scalar else v
-    if times.ndim != 1 or len(times) != len(v):
-        raise RetargetError(f"keyframes need one time per value, got {times.shape} times and {v.shape} values")
-    if len(times) < 2:
-        raise RetargetError("Kochanek-Bartels interpolation needs at least 2 keyframes")
-    if np.any(np.diff(times) <= 0):
-        raise RetargetError("keyframe times must be strictly increasing")
-    t = np.asarray(t, float)
-    tin, tout = _tcb_tangents(times, v, tension, continuity, bias, end_tangent)
-    tc = np.clip(t, times[0], times[-1])
-    i = np.clip(np.searchsorted(times, tc, side="right") - 1, 0, len(times) - 2)
-    h = times[i + 1] - times[i]
-    f = ((tc - times[i]) / h)[:, None]
-    if derivative == 0:
-        # per-section cubic coefficients on the K - 1 sections, then one Horner evaluation per sample: a few
-        # operations on (N, D) arrays instead of the Hermite basis's dozen
-        hk = np.diff(times)[:, None]
-        a0, a1, m0k, m1k = v[:-1], v[1:], tout[:-1] * hk, tin[1:] * hk
-        c2 = 3.0 * (a1 - a0) - 2.0 * m0k - m1k
-        c3 = 2.0 * (a0 - a1) + m0k + m1k
-        out = a0[i] + f * (m0k[i] + f * (c2[i] + f * c3[i]))
-        return out[:, 0] if scalar else out
-    p0, p1, m0, m1 = v[i], v[i + 1], tout[i] * h[:, None], tin[i + 1] * h[:, None]
-    if derivative == 1:
-        out = ((6 * f ** 2 - 6 * f) * p0 + (3 * f ** 2 - 4 * f + 1) * m0 + (-6 * f ** 2 + 6 * f) * p1
-               + (3 * f ** 2 - 2 * f) * m1) / h[:, None]
-        out = np.where(((t < times[0]) | (t > times[-1]))[:, None], 0.0, out)
-    elif derivative == 2:
-        out = ((12 * f - 6) * p0 + (6 * f - 4) * m0 + (-12 * f + 6) * p1 + (6 * f - 2) * m1) / (h ** 2)[:, None]
-        out = np.where(((t < times[0]) | (t > times[-1]))[:, None], 0.0, out)
-    else:
-        raise RetargetError(f"derivative must be 0, 1 or 2, got {derivative}")
-    return out[:, 0] if scalar else out
+    """Kochanek-Bartels interpolation of keyframes: :func:`rig.interpolate.kochanek_bartels` (the one copy, which
+    the rig's clips use too), with its complaints as this package's error."""
+    try:
+        return _kochanek_bartels(times, values, t, tension, continuity, bias, end_tangent, derivative)
+    except RigError as e:
+        raise RetargetError(str(e)) from None
 
 
 def cardinal_keys(times, values, t, tension: float = 0.0, end_tangent: str = "natural") -> np.ndarray:

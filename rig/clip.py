@@ -1,7 +1,7 @@
 """Poses and clips: joint rotations stored as unit quaternions (w, x, y, z), which interpolate well (slerp).
 
 A :class:`Clip` is F frames sampled at ``rate`` frames/s. Keyframes at arbitrary times become a clip with
-:meth:`Clip.from_keyframes`. Euler angles convert in and out with any Tait-Bryan order (see :mod:`rig.rotation`).
+:meth:`Clip.from_keyframes` (Kochanek-Bartels splines through the keys, :mod:`rig.interpolate`). Euler angles convert in and out with any Tait-Bryan order (see :mod:`rig.rotation`).
 """
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ import numpy as np
 
 from . import fk
 from .errors import RigError
+from .interpolate import kochanek_bartels, quat_kochanek_bartels
 from .rotation import matrix_to_quat, quat_identity, quat_normalize, quat_slerp, quat_to_euler, quat_from_euler
 from .skeleton import Skeleton
 
@@ -136,16 +137,26 @@ class Clip:
         return out
 
     @classmethod
-    def from_keyframes(cls, skeleton: Skeleton, times, rotations, root_position, rate: float = 30.0) -> "Clip":
-        """Keyframes at increasing ``times`` (K,) with rotations (K, J, 4) and root positions (K, 3) -> a clip
-        sampled at ``rate`` from the first to the last key (slerp between keys)."""
+    def from_keyframes(cls, skeleton: Skeleton, times, rotations, root_position, rate: float = 30.0, *,
+                       tension=0.0, continuity=0.0, bias=0.0) -> "Clip":
+        """Keyframes at increasing ``times`` (K,) s with rotations (K, J, 4) and root positions (K, 3) -> a clip
+        sampled at ``rate`` from the first to the last key, through every key.
+
+        Between keys the rotations follow a Kochanek-Bartels spline on the sphere and the root one in space
+        (:mod:`rig.interpolate`; tension, continuity and bias scalars or (K,) per key, all zero by default), so
+        the angular velocity does not jump at a key as it does with slerp; two keys give slerp and a straight line.
+        """
         times = np.asarray(times, float)
         if times.ndim != 1 or len(times) < 1 or np.any(np.diff(times) <= 0):
             raise RigError("keyframe times must be a strictly increasing 1-D sequence")
         n = int(np.floor((times[-1] - times[0]) * rate + 1e-9)) + 1
         t = times[0] + np.arange(n) / rate
-        return _interpolate(skeleton, times, np.asarray(rotations, float), np.asarray(root_position, float), None,
-                            t, rate, {})
+        rot, root = np.asarray(rotations, float), np.asarray(root_position, float)
+        if len(times) == 1:
+            return _interpolate(skeleton, times, rot, root, None, t, rate, {})
+        tcb = dict(tension=tension, continuity=continuity, bias=bias)
+        return cls(skeleton, quat_kochanek_bartels(times, rot, t, **tcb),
+                   kochanek_bartels(times, root.reshape(len(times), 3), t, **tcb), rate)
 
 
 def _interpolate(skeleton, key_t, rot, root, offsets, t, rate, meta) -> Clip:

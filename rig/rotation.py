@@ -195,3 +195,31 @@ def quat_slerp(a, b, t) -> np.ndarray:
     wa = np.where(near, 1.0 - t, np.sin((1.0 - t) * theta) / np.where(near, 1.0, sin))
     wb = np.where(near, t, np.sin(t * theta) / np.where(near, 1.0, sin))
     return quat_normalize(wa * a + wb * b)
+
+
+def quat_log(q) -> np.ndarray:
+    """Unit quaternions (..., 4) -> rotation vectors (..., 3), axis times angle in [0, pi] (the shorter turn)."""
+    q = quat_normalize(q)
+    q = np.where(q[..., :1] < 0, -q, q)
+    s = np.linalg.norm(q[..., 1:], axis=-1, keepdims=True)
+    angle = 2.0 * np.arctan2(s, q[..., :1])
+    # angle / sin(angle / 2) -> 2 as the turn vanishes; the series keeps it exact near zero
+    k = np.where(s > 1e-8, angle / np.where(s > 1e-8, s, 1.0), 2.0 + s * s / 3.0)
+    return k * q[..., 1:]
+
+
+def quat_exp(v) -> np.ndarray:
+    """Rotation vectors (..., 3), radians -> unit quaternions (..., 4); the inverse of :func:`quat_log`."""
+    v = np.asarray(v, float)
+    half = 0.5 * np.linalg.norm(v, axis=-1, keepdims=True)
+    # sin(h) / (2 h) -> 1/2 as the turn vanishes
+    k = np.where(half > 1e-8, np.sin(half) / np.where(half > 1e-8, 2.0 * half, 1.0), 0.5 - half * half / 12.0)
+    return np.concatenate([np.cos(half), k * v], axis=-1)
+
+
+def quat_angle(a, b) -> np.ndarray:
+    """Geodesic angle (...,) in [0, pi] between rotations a and b (..., 4): the turn that takes one to the other."""
+    d = np.abs(np.sum(quat_normalize(a) * quat_normalize(b), axis=-1))
+    # atan2 of (|cross part|, |dot|) keeps precision near 0, where arccos of the dot loses half the digits
+    c = np.linalg.norm(quat_mul(quat_conj(quat_normalize(a)), quat_normalize(b))[..., 1:], axis=-1)
+    return 2.0 * np.arctan2(c, d)
