@@ -54,8 +54,14 @@ def test_channels_are_json_with_foxglove_schemas(tmp_path):
         rec.joints("puppet", NAMES, [0.0, 0.0])
         rec.event("stop", "stale input: no fresh goal")
     with open(tmp_path / "r.mcap", "rb") as f:
-        seen = {c.topic: (s_.name, s_.encoding, c.message_encoding)
-                for s_, c, _ in make_reader(f).iter_messages()}
+        messages = list(make_reader(f).iter_messages())
+    seen = {c.topic: (s_.name, s_.encoding, c.message_encoding) for s_, c, _ in messages}
+    for s_, _, m in messages:    # every field the schema requires is there, the schema's own and its items'
+        schema, data = json.loads(s_.data), json.loads(m.data)
+        assert set(schema["required"]) <= set(data)
+        for key, prop in schema["properties"].items():
+            if prop.get("type") == "array" and "required" in prop["items"]:
+                assert all(set(prop["items"]["required"]) <= set(item) for item in data[key])
     assert seen == {"/puppet/tf": ("foxglove.FrameTransforms", "jsonschema", "json"),
                     "/puppet/joints": ("marionette.JointState", "jsonschema", "json"),
                     "/supervisor/events": ("foxglove.Log", "jsonschema", "json")}
