@@ -11,7 +11,7 @@ import typer
 from retarget.drive import puppet_to_robot
 from robot.profile import load_profile
 
-from .paths import check_output
+from marionette.paths import output
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
 
@@ -29,7 +29,7 @@ def puppet(source: Path = typer.Option(PROFILES / "sim_puppet_arm.toml", "--sour
            as_json: bool = typer.Option(False, "--json", help="Print the run summary as JSON")):
     """Capture a puppet arm and drive the humanoid with it, through joint limits and slew limits."""
     if record is not None:
-        check_output(record, (".bvh",), "--record")
+        output(record, (".bvh",), "--record")
     src, dst = load_profile(source), load_profile(target)
     if src.kind != "puppet":
         raise typer.BadParameter(f"{source} is a {src.kind} profile, not a puppet", param_hint="--source")

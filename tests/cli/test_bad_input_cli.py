@@ -29,8 +29,8 @@ def test_a_bad_target_profile_exits_2_in_one_line(cli, untouched_robot):
 @pytest.mark.parametrize("args, words", [
     (["--rate", "nan"], "finite number"), (["--rate", "inf"], "finite number"), (["--rate", "-1"], "--rate"),
     (["--rate", "1e9"], "--rate"), (["--duration", "inf"], "finite number"), (["--duration", "nan"], "finite"),
-    (["--duration", "-1"], "--duration"), (["--record", "r.txt"], "must end in .bvh"),
-    (["--record", "/nonexistent/r.bvh"], "does not exist"),
+    (["--duration", "-1"], "--duration"), (["--record", "r.txt"], "must be a .bvh file"),
+    (["--record", "/nonexistent/r.bvh"], "no such directory"),
     (["--source", "profiles/sim_humanoid.toml"], "not a puppet"),
 ])
 def test_bad_puppet_arguments_exit_2_in_one_line(cli, untouched_robot, args, words):
