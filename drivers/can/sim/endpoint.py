@@ -26,13 +26,17 @@ class SimMitBus:
                  clock=time.monotonic, master_id: int | None = None, reply_id_offset: int | None = None,
                  faults: Faults | str | None = None, positions: dict | None = None, load_inertia: float = 0.0,
                  bus: can.BusABC | None = None):
-        self.vendor = vendor_row(vendor) if isinstance(vendor, str) else vendor
+        ids = [int(i) for i in ids]
+        # one model for every motor, or {id: model} for a bus that mixes them
+        per_id = vendor if isinstance(vendor, dict) else dict.fromkeys(ids, vendor)
+        rows = {int(i): vendor_row(v) if isinstance(v, str) else v for i, v in per_id.items()}
+        self.vendor = rows[ids[0]]
         self.clock = clock
         self.master_id = master_id
         self.reply_id_offset = self.vendor.reply_id_offset if reply_id_offset is None else int(reply_id_offset)
         positions = positions or {}
-        self.motors = {int(i): SimMotor(int(i), self.vendor, clock, position=float(positions.get(int(i), 0.0)),
-                                        load_inertia=load_inertia) for i in ids}
+        self.motors = {i: SimMotor(i, rows[i], clock, position=float(positions.get(i, 0.0)),
+                                   load_inertia=load_inertia) for i in ids}
         self.faults = faults if isinstance(faults, Faults) else Faults.parse(faults or "")
         self.silent: set[int] = set()
         self.stats = {"frames": 0, "replies": 0, "dropped": 0, "corrupted": 0, "bus_errors": 0}

@@ -95,7 +95,8 @@ class SimMotor:
             self.fault = None
         elif len(data) == 8:
             if not self.enabled:
-                return None
+                # a motor never enabled stays silent; one that tripped keeps telling why (and does not move)
+                return self.reply() if self.fault else None
             self.cmd = unpack_command(self.vendor, data)
         else:
             return None

@@ -85,7 +85,7 @@ def test_over_temperature_and_over_current_codes(rig, clock):
     for _ in range(400):
         clock.advance(0.005)
         replies = bus.command(cmds)
-        cmds = {i: c for i, c in cmds.items() if i in replies}     # a motor out of motor mode stops answering
+        cmds = {i: c for i, c in cmds.items() if not bus.motors[i].is_fault(replies[i].err)}
         if not cmds:
             break
     r1 = bus.disable([1])[1]
