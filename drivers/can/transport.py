@@ -66,6 +66,9 @@ def _keep_on_loopback(bus) -> None:
     mc = bus._multicast
     sock = mc._socket
     try:
+        # Linux hands a socket every group joined by any socket on its port unless told not to: other programs'
+        # simulated buses on other groups would leak in.
+        sock.setsockopt(socket.IPPROTO_IP, getattr(socket, "IP_MULTICAST_ALL", 49), 0)
         if mc.ip_version == 4:
             group = socket.inet_aton(mc.group)
             sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton("127.0.0.1"))

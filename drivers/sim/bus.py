@@ -30,8 +30,8 @@ from .wire import Wire
 PACKET_TIMEOUT = 0.01   # s (wire clock) after which a half-received packet is dropped (unverified; servos use ~ms)
 
 
-def parse_ids(spec) -> list[int]:
-    """``"1-20"``, ``"1,3,5-7"``, an int or an iterable of ints -> sorted list of IDs (0..252)."""
+def parse_ids(spec, lo: int = 0, hi: int = 252, what: str = "servo") -> list[int]:
+    """``"1-20"``, ``"1,3,5-7"``, an int or an iterable of ints -> sorted list of IDs (``lo..hi``; CAN uses 1..0x7FF)."""
     if isinstance(spec, int):
         ids = [spec]
     elif isinstance(spec, str):
@@ -46,12 +46,12 @@ def parse_ids(spec) -> list[int]:
                 else:
                     ids.append(int(part))
             except ValueError:
-                raise BusError(f"bad servo ID list {spec!r}: {part!r} is not an ID or a range like 1-20") from None
+                raise BusError(f"bad {what} ID list {spec!r}: {part!r} is not an ID or a range like 1-20") from None
     else:
         ids = [int(i) for i in spec]
-    bad = [i for i in ids if not 0 <= i <= 252]
+    bad = [i for i in ids if not lo <= i <= hi]
     if bad or not ids:
-        raise BusError(f"bad servo ID list {spec!r}: IDs must be 0..252" + (f", got {bad[0]}" if bad else ""))
+        raise BusError(f"bad {what} ID list {spec!r}: IDs must be {lo}..{hi}" + (f", got {bad[0]}" if bad else ""))
     return sorted(set(ids))
 
 
