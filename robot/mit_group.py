@@ -27,34 +27,21 @@ import numpy as np
 from drivers.can import CanError, Command, MitBus, vendor as vendor_row
 from drivers.can.sim import SimMitBus
 
-from .actuator import SAFE_STATES, ActuatorGroup, ActuatorState
+from .actuator import ActuatorState
+from .can_base import CanGroupBase
 from .errors import RobotError
-from .limits import Limits
 
 
-class MitGroup(ActuatorGroup):
+class MitGroup(CanGroupBase):
     def __init__(self, spec, actuators, safe_state: str = "torque_off", clock=time.monotonic, *, bus=None):
-        if safe_state not in SAFE_STATES:
-            raise RobotError(f"safe_state must be one of {', '.join(SAFE_STATES)}, got {safe_state!r}")
-        opts = dict(getattr(spec, "options", {}) or {})
-        self.name = spec.name
-        self.actuators = list(actuators)
-        self.names = [a.name for a in self.actuators]
-        self.ids = [int(a.id) for a in self.actuators]
-        if len(set(self.ids)) != len(self.ids):
-            dup = next(i for i in self.ids if self.ids.count(i) > 1)
-            raise RobotError(f"bus {self.name!r}: two actuators share CAN id {dup}")
-        self.safe_state = safe_state
-        self.notes = []
-        self.limits = Limits(self.names, [a.lower for a in self.actuators], [a.upper for a in self.actuators],
-                             [a.max_velocity for a in self.actuators], clock=clock)
+        opts = self._configure(spec, actuators, safe_state, clock)
         try:
             rows = {}
             for a in self.actuators:
                 model = getattr(a, "model", "") or opts.get("vendor")
                 if not model:
                     raise RobotError(f"{a.name}: no model; give the actuator a model or the bus a vendor")
-                rows[int(a.id)] = vendor_row(model, (getattr(a, "options", {}) or {}).get("ranges"))
+                rows[int(a.id)] = vendor_row(model, self.option(a, "ranges", {}))
         except CanError as e:
             raise RobotError(f"bus {self.name!r}: {e}") from None
         self.kp, self.kd = self._gains(opts)
@@ -70,17 +57,16 @@ class MitGroup(ActuatorGroup):
                               bitrate=int(opts.get("bitrate", 1_000_000)), master_id=opts.get("master_id"),
                               reply_id_offset=opts.get("reply_id_offset"), timeout=float(opts.get("timeout", 0.02)),
                               bus=bus)
-        except CanError:
+        except CanError as e:
             if self._sim is not None:
                 self._sim.close()
-            raise
+            raise RobotError(f"bus {self.name!r}: {e}") from None
 
     def _gains(self, opts) -> tuple[np.ndarray, np.ndarray]:
         kp, kd = [], []
         for a in self.actuators:
-            own = getattr(a, "options", {}) or {}
             for key, out in (("kp", kp), ("kd", kd)):
-                value = own.get(key, opts.get(key))
+                value = self.option(a, key, opts)
                 if value is None:
                     raise RobotError(f"{a.name}: no {key}; give it in the actuator's or the bus's options "
                                      f"(MIT motors hold their joints with these gains)")

@@ -37,6 +37,8 @@ class MitBus:
         self.timeout = float(timeout)
         self._offset = reply_id_offset
         self._route = self._routes()
+        # with a reply id per motor the arbitration id alone names the motor (the common, fast case)
+        self._by_reply = {rid: m for (rid, _), m in self._route.items()} if self.master_id is None else {}
         self.bus = bus if bus is not None else open_can(interface, channel, bitrate)
         self._own_bus = bus is None
         self.clamped: list[str] = []
@@ -98,11 +100,11 @@ class MitBus:
 
     def _motor_of(self, msg: can.Message) -> int | None:
         aid = msg.arbitration_id
+        if self.master_id is None:
+            return self._by_reply.get(aid)
         for (rid, field), motor in self._route.items():
             if rid == aid:
                 layout = REPLY_LAYOUTS[self.motors[motor].reply]
-                if self.master_id is None:
-                    return motor
                 first, bits = next((f, b) for n, f, b in layout if n == "id")
                 value = (int.from_bytes(bytes(msg.data[:8]), "big") >> (64 - first - bits)) & ((1 << bits) - 1)
                 if value == field:

@@ -10,6 +10,7 @@ import socket
 import struct
 
 import can
+from can.interfaces import VALID_INTERFACES
 
 from .errors import CanError
 
@@ -28,14 +29,14 @@ LOOPBACK_GROUP = "239.74.163.2"     # python-can's IPv4 default group; its IPv6 
 
 
 def interfaces() -> list[str]:
-    return sorted(can.interfaces.VALID_INTERFACES)
+    return sorted(VALID_INTERFACES)
 
 
 def open_can(interface: str, channel=None, bitrate: int | None = None, **options) -> can.BusABC:
     """A python-can bus; :class:`CanError` (one line) when the interface is unknown, its backend is missing or the
     channel does not exist. ``udp_multicast`` defaults to an IPv4 group and stays on loopback."""
     interface = str(interface)
-    if interface not in can.interfaces.VALID_INTERFACES:
+    if interface not in VALID_INTERFACES:
         raise CanError(f"unknown CAN interface {interface!r}; one of {', '.join(interfaces())}")
     kw = dict(options)
     if bitrate and interface not in ("virtual", "udp_multicast"):

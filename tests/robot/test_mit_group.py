@@ -147,3 +147,16 @@ def test_simulate_option_starts_the_twin_in_process(channel):
         assert g.torque_on and all(m.enabled for m in g.sim.motors.values())
         sim = g.sim
     assert not any(m.enabled for m in sim.motors.values())
+
+
+def test_can_group_picks_the_group_by_protocol(sim, channel, clock):
+    from robot.can_group import can_group
+
+    spec = BusSpec("legs", "mit-can", {"interface": "virtual", "channel": channel, "kp": 1.0, "kd": 0.1})
+    with can_group(spec, actuators(), clock=clock) as g:
+        assert isinstance(g, MitGroup)
+    with pytest.raises(RobotError, match="'dynamixel2' is not a CAN protocol"):
+        can_group(BusSpec("body", "dynamixel2"), actuators())
+    with pytest.raises(RobotError, match="bus 'legs': CAN interface 'socketcan'"):
+        MitGroup(BusSpec("legs", "mit-can", {"interface": "socketcan", "channel": "can7", "kp": 1, "kd": 0}),
+                 actuators())
