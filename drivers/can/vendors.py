@@ -8,6 +8,7 @@ in the 8-byte reply, which reply IDs it answers on, and what its error codes mea
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 
 from .errors import CanError
 
@@ -50,8 +51,12 @@ class Vendor:
     reply_id_offset: int = 0x80
 
     def range(self, name: str) -> tuple[float, float]:
+        return self._ranges[name]
+
+    @cached_property
+    def _ranges(self) -> dict:     # on the hot path of every frame: built once per row
         return {"p": (-self.p_max, self.p_max), "v": (-self.v_max, self.v_max), "t": (-self.t_max, self.t_max),
-                "kp": (0.0, self.kp_max), "kd": (0.0, self.kd_max)}[name]
+                "kp": (0.0, self.kp_max), "kd": (0.0, self.kd_max)}
 
     def describe(self, code: int) -> str:
         for name, c in self.codes.items():
