@@ -58,7 +58,8 @@ def wire_limit(n: int) -> dict:
 
 def summary(samples: list[float]) -> dict:
     samples = sorted(samples)
-    return {"p50_us": round(statistics.median(samples) * 1e6, 1), "p90_us": round(samples[int(0.9 * len(samples))] * 1e6, 1),
+    p90 = samples[int(0.9 * len(samples))]
+    return {"p50_us": round(statistics.median(samples) * 1e6, 1), "p90_us": round(p90 * 1e6, 1),
             "best_us": round(samples[0] * 1e6, 1), "hz_p50": round(1 / statistics.median(samples))}
 
 
@@ -136,7 +137,8 @@ def _stop(p: subprocess.Popen) -> None:
 
 def multicast(n: int, cycles: int) -> dict:
     group = f"239.{random.randint(100, 200)}.{os.getpid() % 250}.{n}"
-    code = f"from drivers.can.tools import serve; raise SystemExit(serve('udp_multicast', {group!r}, {MODEL!r}, '1-{n}'))"
+    code = (f"from drivers.can.tools import serve; "
+            f"raise SystemExit(serve('udp_multicast', {group!r}, {MODEL!r}, '1-{n}'))")
     p = _start(["-c", code])
     try:
         with MitBus(dict.fromkeys(range(1, n + 1), MODEL), interface="udp_multicast", channel=group) as bus:

@@ -1,7 +1,7 @@
 """CANopen CiA 402 drives through the ``canopen`` package: power state machine, modes, PDOs, SYNC, heartbeat, EMCY.
 
     bus = Cia402Bus([1, 2], interface="socketcan", channel="can0", heartbeat_ms=100)
-    bus.setup()                         # heartbeat, RPDO1 = controlword + target, TPDO1 = statusword + actual, NMT start
+    bus.setup()                         # heartbeat, RPDO1 (controlword, target), TPDO1 (statusword, actual), start
     bus.enable(1, "cyclic_synchronous_position")      # walks the state machine to Operation Enabled
     bus.cycle({1: 12000, 2: -300})      # RPDO1 to each, one SYNC, TPDO1 back: {node: (statusword, counts)}
     bus.disable(1)                      # back to Switch On Disabled (no torque)

@@ -31,7 +31,7 @@ PACKET_TIMEOUT = 0.01   # s (wire clock) after which a half-received packet is d
 
 
 def parse_ids(spec, lo: int = 0, hi: int = 252, what: str = "servo") -> list[int]:
-    """``"1-20"``, ``"1,3,5-7"``, an int or an iterable of ints -> sorted list of IDs (``lo..hi``; CAN uses 1..0x7FF)."""
+    """``"1-20"``, ``"1,3,5-7"``, an int or an iterable of ints -> sorted list of IDs in ``lo..hi`` (CAN: 1..0x7FF)."""
     if isinstance(spec, int):
         ids = [spec]
     elif isinstance(spec, str):

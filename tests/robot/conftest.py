@@ -3,7 +3,7 @@ drivers tests' fake clock and per-test CAN channel."""
 from dataclasses import dataclass, field
 
 from tests.drivers.can.conftest import channel  # noqa: F401  (fixture)
-from tests.drivers.conftest import FakeClock, clock  # noqa: F401  (fixture)
+from tests.drivers.conftest import clock  # noqa: F401  (fixture)
 
 
 @dataclass

@@ -114,7 +114,10 @@ def test_faults_dropped_replies_error_frames_and_a_silent_motor(channel, clock):
 def test_shared_master_id_tells_motors_apart_by_the_reply_id_field(channel, clock):
     with SimMitBus("virtual", channel, MODEL, IDS, clock=clock, master_id=0x00) as sim, \
             MitBus({i: MODEL for i in IDS}, channel=channel, master_id=0x00, timeout=0.5) as bus:
-        assert sorted(bus.disable()) == list(IDS)
+        sim.motors[2].shaft = 0.7
+        replies = bus.disable()
+        assert sorted(replies) == list(IDS)
+        assert [replies[i].p for i in IDS] == pytest.approx([0.0, 0.7, 0.0], abs=1e-3)
     with pytest.raises(CanError, match="same reply id"):
         MitBus({1: MODEL, 17: MODEL}, channel=channel, master_id=0)
 
