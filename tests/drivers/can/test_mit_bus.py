@@ -131,3 +131,34 @@ def test_open_errors_are_one_line_bus_errors(interface, channel, needle):
     with pytest.raises(BusError) as e:
         MitBus({1: MODEL}, interface=interface, channel=channel)
     assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+def test_scan_lists_the_motors_that_answer_and_leaves_them_torque_off(channel, clock):
+    from drivers.can.tools import can_ids, scan
+
+    with SimMitBus("virtual", channel, MODEL, [2, 5], clock=clock) as sim:
+        sim.motors[5].enabled = True
+        found = scan("virtual", channel, MODEL, "1-6")
+        assert [r["id"] for r in found] == [2, 5] and found[0]["reply_id"] == 0x82
+        assert not any(m.enabled for m in sim.motors.values())
+    assert can_ids("1-3,7") == [1, 2, 3, 7]
+    with pytest.raises(BusError, match="CAN ID list"):
+        can_ids("0-3")
+
+
+def test_the_unregistered_cli_commands_parse_and_print_json(channel, clock):
+    import json
+
+    import typer
+    from typer.testing import CliRunner
+
+    from marionette.commands.can import register
+
+    app, sim_app = typer.Typer(), typer.Typer()
+    app.add_typer(sim_app, name="sim")
+    register(app, sim_app)
+    with SimMitBus("virtual", channel, MODEL, [3], clock=clock):
+        out = CliRunner().invoke(app, ["scan-can", "--can-interface", "virtual", "--can-channel", channel,
+                                       "--vendor", MODEL, "--ids", "1-4", "--json"])
+    assert out.exit_code == 0, out.output
+    assert [r["id"] for r in json.loads(out.stdout)] == [3]
