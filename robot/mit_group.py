@@ -15,8 +15,9 @@ position with the profile's gains instead. The bus options a profile gives (``sp
     timeout = 0.02            # s to wait for a round of replies
     max_missed = 3            # rounds a motor may miss before the group stops with an error naming it
     simulate = true           # start simulated motors on this interface and channel, in this process
+    ranges = { t_max = 7.0 }  # optional: narrow the vendor rows (p_max v_max t_max kp_max kd_max)
 
-and per actuator (``actuator.options``): ``kp``, ``kd``, ``ranges`` (``{t_max = 7.0}`` ... to narrow a vendor row).
+and per actuator (``actuator.options``): ``kp``, ``kd``, ``ranges`` (its own, over the bus's).
 """
 from __future__ import annotations
 
@@ -41,7 +42,7 @@ class MitGroup(CanGroupBase):
                 model = getattr(a, "model", "") or opts.get("vendor")
                 if not model:
                     raise RobotError(f"{a.name}: no model; give the actuator a model or the bus a vendor")
-                rows[int(a.id)] = vendor_row(model, self.option(a, "ranges", {}))
+                rows[int(a.id)] = vendor_row(model, self.option(a, "ranges", opts))
         except CanError as e:
             raise RobotError(f"bus {self.name!r}: {e}") from None
         self.kp, self.kd = self._gains(opts)

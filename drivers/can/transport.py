@@ -25,7 +25,7 @@ NEEDS = {
     "udp_multicast": "`pip install python-can[multicast]` (msgpack)",
     "virtual": "nothing: it is built into python-can",
 }
-LOOPBACK_GROUP = "239.74.163.2"     # python-can's IPv4 default group; its IPv6 default is kept too
+LOOPBACK_GROUP = "239.74.163.2"     # python-can's IPv4 default group (its default is IPv6, which lo lacks)
 
 
 def interfaces() -> list[str]:
@@ -34,7 +34,8 @@ def interfaces() -> list[str]:
 
 def open_can(interface: str, channel=None, bitrate: int | None = None, **options) -> can.BusABC:
     """A python-can bus; :class:`CanError` (one line) when the interface is unknown, its backend is missing or the
-    channel does not exist. ``udp_multicast`` defaults to an IPv4 group and stays on loopback."""
+    channel does not exist. ``udp_multicast`` takes IPv4 groups only (default :data:`LOOPBACK_GROUP`) and stays on
+    loopback."""
     interface = str(interface)
     if interface not in VALID_INTERFACES:
         raise CanError(f"unknown CAN interface {interface!r}; one of {', '.join(interfaces())}")
@@ -66,21 +67,18 @@ def _keep_on_loopback(bus) -> None:
     """Send and listen on the loopback interface only (python-can joins the group on the default route)."""
     mc = bus._multicast
     sock = mc._socket
+    if mc.ip_version != 4:
+        bus.shutdown()
+        raise CanError(f"udp_multicast group {mc.group}: IPv6 multicast does not run on loopback here; use an IPv4 "
+                       f"group such as {LOOPBACK_GROUP}")
     try:
         # Linux hands a socket every group joined by any socket on its port unless told not to: other programs'
         # simulated buses on other groups would leak in.
         sock.setsockopt(socket.IPPROTO_IP, getattr(socket, "IP_MULTICAST_ALL", 49), 0)
-        if mc.ip_version == 4:
-            group = socket.inet_aton(mc.group)
-            sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton("127.0.0.1"))
-            sock.setsockopt(socket.IPPROTO_IP, socket.IP_DROP_MEMBERSHIP, group + struct.pack("@I", socket.INADDR_ANY))
-            sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, group + socket.inet_aton("127.0.0.1"))
-        else:
-            lo = socket.if_nametoindex("lo")
-            group = socket.inet_pton(socket.AF_INET6, mc.group)
-            sock.setsockopt(socket.IPPROTO_IPV6, socket.IPV6_MULTICAST_IF, lo)
-            sock.setsockopt(socket.IPPROTO_IPV6, socket.IPV6_LEAVE_GROUP, group + struct.pack("@I", 0))
-            sock.setsockopt(socket.IPPROTO_IPV6, socket.IPV6_JOIN_GROUP, group + struct.pack("@I", lo))
+        group = socket.inet_aton(mc.group)
+        sock.setsockopt(socket.IPPROTO_IP, socket.IP_MULTICAST_IF, socket.inet_aton("127.0.0.1"))
+        sock.setsockopt(socket.IPPROTO_IP, socket.IP_DROP_MEMBERSHIP, group + struct.pack("@I", socket.INADDR_ANY))
+        sock.setsockopt(socket.IPPROTO_IP, socket.IP_ADD_MEMBERSHIP, group + socket.inet_aton("127.0.0.1"))
     except OSError as e:
         bus.shutdown()
         raise CanError(f"udp_multicast group {mc.group}: could not keep it on loopback ({e})") from None

@@ -162,3 +162,8 @@ def test_the_unregistered_cli_commands_parse_and_print_json(channel, clock):
                                        "--vendor", MODEL, "--ids", "1-4", "--json"])
     assert out.exit_code == 0, out.output
     assert [r["id"] for r in json.loads(out.stdout)] == [3]
+
+
+def test_udp_multicast_takes_ipv4_groups_only():
+    with pytest.raises(BusError, match="IPv6 multicast does not run on loopback"):
+        MitBus({1: MODEL}, interface="udp_multicast", channel="ff15:7079:7468:6f6e:6465:6d6f:6d63:6173")
