@@ -3,7 +3,7 @@
 :class:`Hardware` is itself an :class:`~robot.actuator.ActuatorGroup` over all of the profile's actuators, in
 profile order: ``read()``/``write()`` take (A,) angles in radians and each bus's group checks its share against the
 limits. Leaving it leaves every motor in the profile's safe state. The kind of group a bus gets comes from its
-protocol (:data:`GROUP_KINDS`); a profile may mix kinds.
+protocol (:func:`group_builder`: serial servos or CAN drives); a profile may mix kinds.
 """
 from __future__ import annotations
 
@@ -14,12 +14,13 @@ from typing import Callable
 import numpy as np
 
 from drivers import open_bus
+from drivers.protocols import PROTOCOLS
 
 from .actuator import ActuatorGroup, ActuatorState
 from .calibration import read_calibration
 from .errors import RobotError
 from .limits import Limits
-from .profile import BusSpec, Profile
+from .profile import CAN_PROTOCOLS, BusSpec, Profile
 from .serial_group import Joint, SerialGroup
 
 
@@ -33,10 +34,19 @@ def serial_group(spec: BusSpec, actuators, cals: dict, profile: Profile, clock) 
         raise
 
 
-#: protocol -> the function that builds its actuator group: (bus spec, actuators, calibrations, profile, clock)
-GROUP_KINDS: dict[str, Callable[..., ActuatorGroup]] = {
-    "dynamixel2": serial_group, "dynamixel1": serial_group, "feetech-sts": serial_group, "feetech-scs": serial_group,
-}
+def can_group(spec: BusSpec, actuators, cals: dict, profile: Profile, clock) -> ActuatorGroup:
+    from .can_group import can_group as build   # python-can and canopen only for a profile with a CAN bus
+
+    return build(spec, actuators, profile.safe_state, clock)
+
+
+def group_builder(protocol: str) -> Callable[..., ActuatorGroup] | None:
+    """The function that builds ``protocol``'s actuator group: (bus spec, actuators, calibrations, profile, clock)."""
+    if protocol in PROTOCOLS:
+        return serial_group
+    if protocol in CAN_PROTOCOLS:
+        return can_group
+    return None
 
 
 class Hardware(ActuatorGroup):
@@ -56,10 +66,10 @@ class Hardware(ActuatorGroup):
                 acts = [a for a in profile.actuators if a.bus == bname]
                 if not acts:
                     continue
-                build = GROUP_KINDS.get(spec.protocol)
+                build = group_builder(spec.protocol)
                 if build is None:
                     raise RobotError(f"bus {bname!r}: no actuator group speaks {spec.protocol!r} "
-                                     f"(known: {', '.join(GROUP_KINDS)})", profile.path)
+                                     f"(known: {', '.join([*PROTOCOLS, *CAN_PROTOCOLS])})", profile.path)
                 group = self._stack.enter_context(build(spec, acts, cals, profile, clock))
                 self.notes += group.notes
                 self.groups.append((group, np.array([self.names.index(a.name) for a in acts])))

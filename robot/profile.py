@@ -48,11 +48,16 @@ from tomlkit.exceptions import ParseError
 
 from rig import RigError, Skeleton, humanoid
 
+from drivers.protocols import PROTOCOLS
+
 from .actuator import SAFE_STATES
 from .errors import RobotError
 from .safety import SafetyPolicy, safety_policy
 from .tomlfile import line_of, read_text
 
+#: protocols of CAN actuator groups (robot.can_group.GROUPS; a test keeps the two in step); their buses name a
+#: python-can ``interface`` and ``channel`` instead of a ``port``
+CAN_PROTOCOLS = ("mit-can", "canopen")
 AXES = {"x": (0, 1.0), "y": (1, 1.0), "z": (2, 1.0), "-x": (0, -1.0), "-y": (1, -1.0), "-z": (2, -1.0)}
 KINDS = ("humanoid", "puppet")
 MAX_RATE_HZ = 2000.0        # no serial or CAN bus here closes a read + write cycle faster
@@ -222,8 +227,15 @@ def parse_profile(text: str, path: Path | None = None) -> Profile:
         table = f"buses.{bname}"
         if not isinstance(b, dict):
             c.fail(f"{table} must be a table", table)
-        port = c.text_value(b, table, "port")
         protocol = c.text_value(b, table, "protocol")
+        if protocol not in PROTOCOLS and protocol not in CAN_PROTOCOLS:
+            c.fail(f"{table}.protocol must be one of {', '.join([*PROTOCOLS, *CAN_PROTOCOLS])}, got {protocol!r}",
+                   table, "protocol")
+        if protocol in CAN_PROTOCOLS:
+            c.text_value(b, table, "interface")
+            port = ""
+        else:
+            port = c.text_value(b, table, "port")
         baud = c.number(b, table, "baud", 1_000_000, lo=1200, hi=20_000_000, integer=True)
         buses[bname] = BusSpec(bname, port, protocol, baud, {k: v for k, v in b.items() if k not in _BUS_KEYS})
 

@@ -1,5 +1,6 @@
 """A profile's simulated twin: every serial bus swapped for a simulated bus of the same protocol, with a simulated
-servo of the profile's model at each actuator's ID, so `drive --sim` runs the very same path (SDKs, groups,
+servo of the profile's model at each actuator's ID, and every CAN bus put on python-can's virtual bus with
+simulated motors or drives started in this process (``simulate = true``), so `drive --sim` runs the very same path (SDKs, groups,
 supervisor) with nothing plugged in. Calibration, limits and safety settings stay the profile's own.
 """
 from __future__ import annotations
@@ -12,7 +13,7 @@ from drivers.protocols import PROTOCOLS
 from drivers.protocols import protocol as protocol_row
 
 from .errors import RobotError
-from .profile import Profile
+from .profile import CAN_PROTOCOLS, Profile
 
 
 def simulated_twin(profile: Profile, *, wire_timing: bool = False, faults: str = "") -> Profile:
@@ -22,11 +23,17 @@ def simulated_twin(profile: Profile, *, wire_timing: bool = False, faults: str =
     buses = {}
     for bname, spec in profile.buses.items():
         acts = [a for a in profile.actuators if a.bus == bname]
-        if spec.protocol not in PROTOCOLS:
-            raise RobotError(f"bus {bname!r}: no simulated twin for protocol {spec.protocol!r} yet", profile.path)
         if not acts:
             buses[bname] = spec
             continue
+        if spec.protocol in CAN_PROTOCOLS:
+            # simulated motors or drives started in this process on python-can's virtual bus
+            options = dict(spec.options, interface="virtual", channel=f"twin-{profile.name}-{bname}", simulate=True)
+            options.pop("bitrate", None)
+            buses[bname] = replace(spec, options=options)
+            continue
+        if spec.protocol not in PROTOCOLS:
+            raise RobotError(f"bus {bname!r}: no simulated twin for protocol {spec.protocol!r}", profile.path)
         row = protocol_row(spec.protocol)
         models = [a.model or row.default_model for a in acts]
         main = Counter(models).most_common(1)[0][0]

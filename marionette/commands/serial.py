@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import json
 import sys
+from typing import Optional
 
 import typer
 
@@ -91,13 +92,28 @@ def _hint(port: str, protocol: str, baud: int, ids) -> str:
     return "check power and cabling, and the IDs you asked for (--ids)"
 
 
-def scan(port: str = typer.Option(..., "--port", help="Device path, pty path or sim:// URL"),
-         protocol: str = typer.Option(..., "--protocol", help=PROTOCOL_HELP),
+def scan(port: Optional[str] = typer.Option(None, "--port", help="Device path, pty path or sim:// URL"),
+         protocol: Optional[str] = typer.Option(None, "--protocol", help=PROTOCOL_HELP),
          baud: int = typer.Option(1_000_000, "--baud", help="Baud rate"),
          all_bauds: bool = typer.Option(False, "--all-bauds", help="Try every baud rate the servos can be set to"),
-         ids: str = typer.Option("0-252", "--ids", help="IDs to ping, e.g. 1-20 or 1,3,5"),
+         ids: Optional[str] = typer.Option(None, "--ids", help="IDs to ping, e.g. 1-20 or 1,3,5 (serial: 0-252, "
+                                                                  "CAN: 1-16)"),
+         can_interface: Optional[str] = typer.Option(None, "--can-interface",
+                                                     help="Scan CAN motors instead: python-can interface "
+                                                          "(socketcan, slcan, gs_usb, pcan, udp_multicast, ...)"),
+         can_channel: Optional[str] = typer.Option(None, "--can-channel", help="CAN channel, e.g. can0"),
+         vendor: str = typer.Option("damiao-dm4310", "--vendor", help="CAN motor model, e.g. damiao-dm4310"),
          as_json: bool = typer.Option(False, "--json", help="Print a JSON list")):
-    """Ping every ID and list the servos that answer: id, model, model number."""
+    """Ping every ID and list the servos (or, with --can-interface, the CAN motors) that answer."""
+    if can_interface is not None:
+        if port is not None or protocol is not None:
+            raise typer.BadParameter("--can-interface scans CAN motors: leave out --port and --protocol")
+        from .can import scan_can
+
+        return scan_can(can_interface, can_channel, vendor, ids or "1-16", as_json)
+    if port is None or protocol is None:
+        raise typer.BadParameter("give --port and --protocol (or --can-interface for CAN motors)")
+    ids = ids or "0-252"
     protocol = _protocol(protocol)
     id_list = parse_ids(ids)
     rows = []

@@ -23,7 +23,10 @@ sim_app = typer.Typer(no_args_is_help=True, help="Simulated servo buses that spe
 
 
 def register(app: typer.Typer) -> None:
+    from .can import sim_can
+
     app.add_typer(sim_app, name="sim")
+    sim_app.command("can")(sim_can)
 
 
 @sim_app.command("serial")
