@@ -1,9 +1,14 @@
 """Joint-name maps from common motion-capture skeletons onto H-Anim 2.0 names.
 
-Built in: ``cmu`` (the CMU BVH conversions), ``mixamo`` (any ``prefix:`` such as ``mixamorig:`` is ignored) and
-``hanim`` (H-Anim 2.0 or 1.x names). :func:`detect` picks the map that explains most of a file's names; a user map
-is a JSON or TOML table ``{file_name = "hanim_name"}`` read by :func:`load_map`. Joints a map does not name (CMU's
-zero-length LHipJoint, finger ends ...) are simply not mapped.
+Built in: ``cmu`` (the CMU BVH conversions), ``mixamo`` (any ``prefix:`` such as ``mixamorig:`` is ignored),
+``biovision`` (LeftCollar / LeftShoulder / LeftElbow / LeftWrist, LeftHip / LeftKnee / LeftAnkle, Chest),
+``uplow`` (LeftUpArm / LeftLowArm / LeftUpLeg / LeftLowLeg), ``bandai`` (the Bandai-Namco motion data set:
+UpperLeg_L, LowerArm_L ...), ``makehuman`` (MakeHuman's default rig: upperleg01.L, lowerarm01.L, spine05 ...) and
+``hanim`` (H-Anim 2.0 or 1.x names). The same word means different joints in different conventions (Biovision's
+LeftShoulder is the shoulder, CMU's the clavicle), so :func:`detect` picks the one map that explains most of a
+file's names rather than merging them, and :func:`coverage` says how many each explains. A user map is a JSON or
+TOML table ``{file_name = "hanim_name"}`` read by :func:`load_map`. Joints a map does not name (CMU's zero-length
+LHipJoint, twist bones, finger ends ...) are simply not mapped.
 """
 from __future__ import annotations
 
@@ -46,7 +51,52 @@ def _mixamo() -> dict[str, str]:
     return m
 
 
-BUILTIN = {"cmu": _cmu(), "mixamo": _mixamo()}
+def _biovision() -> dict[str, str]:
+    m = {"Hips": "humanoid_root", "Chest": "vl5", "Chest2": "vt10", "Chest3": "vt6", "Chest4": "vt1", "Neck": "vc4",
+         "Head": "skullbase"}
+    for side, s in _SIDES:
+        m.update({f"{side}Collar": f"{s}_sternoclavicular", f"{side}Shoulder": f"{s}_shoulder",
+                  f"{side}Elbow": f"{s}_elbow", f"{side}Wrist": f"{s}_radiocarpal", f"{side}Hip": f"{s}_hip",
+                  f"{side}Knee": f"{s}_knee", f"{side}Ankle": f"{s}_talocrural",
+                  f"{side}Toe": f"{s}_metatarsophalangeal"})
+    return m
+
+
+def _uplow() -> dict[str, str]:
+    m = {"Hips": "humanoid_root", "Chest": "vl5", "Neck": "vc4", "Head": "skullbase"}
+    for side, s in _SIDES:
+        m.update({f"{side}Collar": f"{s}_sternoclavicular", f"{side}UpArm": f"{s}_shoulder",
+                  f"{side}LowArm": f"{s}_elbow", f"{side}Hand": f"{s}_radiocarpal", f"{side}UpLeg": f"{s}_hip",
+                  f"{side}LowLeg": f"{s}_knee", f"{side}Foot": f"{s}_talocrural",
+                  f"{side}Toe": f"{s}_metatarsophalangeal"})
+    return m
+
+
+def _bandai() -> dict[str, str]:
+    m = {"Hips": "humanoid_root", "Spine": "vl5", "Chest": "vt6", "Neck": "vc4", "Head": "skullbase"}
+    for s, side in (("l", "L"), ("r", "R")):
+        m.update({f"Shoulder_{side}": f"{s}_sternoclavicular", f"UpperArm_{side}": f"{s}_shoulder",
+                  f"LowerArm_{side}": f"{s}_elbow", f"Hand_{side}": f"{s}_radiocarpal", f"UpperLeg_{side}": f"{s}_hip",
+                  f"LowerLeg_{side}": f"{s}_knee", f"Foot_{side}": f"{s}_talocrural",
+                  f"Toes_{side}": f"{s}_metatarsophalangeal"})
+    return m
+
+
+def _makehuman() -> dict[str, str]:
+    # spine05 is the lowest spine bone; the 02 bones of arm and leg are twist bones, left unmapped
+    m = {"root": "humanoid_root", "spine05": "vl5", "spine04": "vl3", "spine03": "vl1", "spine02": "vt10",
+         "spine01": "vt1", "neck01": "vc4", "neck02": "vc2", "head": "skullbase"}
+    for s, side in (("l", "L"), ("r", "R")):
+        m.update({f"clavicle.{side}": f"{s}_sternoclavicular", f"shoulder01.{side}": f"{s}_acromioclavicular",
+                  f"upperarm01.{side}": f"{s}_shoulder", f"lowerarm01.{side}": f"{s}_elbow",
+                  f"wrist.{side}": f"{s}_radiocarpal", f"upperleg01.{side}": f"{s}_hip",
+                  f"lowerleg01.{side}": f"{s}_knee", f"foot.{side}": f"{s}_talocrural",
+                  f"toe1-1.{side}": f"{s}_metatarsophalangeal"})
+    return m
+
+
+BUILTIN = {"cmu": _cmu(), "mixamo": _mixamo(), "biovision": _biovision(), "uplow": _uplow(), "bandai": _bandai(),
+           "makehuman": _makehuman()}
 
 
 def _strip(name: str) -> str:
@@ -79,10 +129,17 @@ def apply(names, mapping: dict[str, str] | str) -> dict[str, str]:
     return out
 
 
+def coverage(names) -> dict[str, int]:
+    """How many of ``names`` each built-in map explains, best first."""
+    names = list(names)
+    counts = {k: len(apply(names, k)) for k in ("hanim", *BUILTIN)}
+    return dict(sorted(counts.items(), key=lambda kv: -kv[1]))  # stable: ties keep the listed order
+
+
 def detect(names) -> tuple[str, dict[str, str]]:
     """The built-in map that covers most of ``names``: (map name, mapping)."""
     names = list(names)
-    best = max(["hanim", *BUILTIN], key=lambda k: len(apply(names, k)))
+    best = next(iter(coverage(names)))
     return best, apply(names, best)
 
 
