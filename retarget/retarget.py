@@ -2,8 +2,12 @@
 
 Two stages, both batch-first over frames:
 1. Joint space. Source joints are matched to target joints through H-Anim names (rig.namemaps), and each matched
-   joint's world rotation is carried over, corrected by the rotation between the two bodies' rest bone directions,
-   so a T-pose capture drives an arms-down H-Anim body correctly. Unmatched target joints keep their rest rotation.
+   joint's world rotation is carried over, corrected per joint by the rotation between the two bodies' rest bone
+   directions (retarget.restmap: a joint's bones run to its nearest matched descendants), so a T-pose capture
+   drives an arms-down H-Anim body correctly; knees and elbows map the source's straight limb onto the target's
+   straightest allowed bend. Unmatched target joints follow their parent. Given a robot profile, only the joints
+   its actuators drive (and the root) are matched, since the others are rigid on the robot, and the hinges'
+   reference bends come from the actuators' limits.
 2. Task space (optional, per limb). The end joint (wrist, ankle) is moved to the source's end position relative to
    the limb root, scaled by the ratio of limb lengths, and the limb is re-solved with the IKAN solver using the
    scaled source elbow/knee as the swivel reference. The target's own joint limits hold throughout.
@@ -20,35 +24,14 @@ from rig.clip import Clip
 from rig.fk import world_rotations_translations
 from rig.rotation import matrix_to_quat
 from rig.skeleton import Skeleton
+from robot.profile import Profile
 
 from .errors import RetargetError
 from .ik import Limb
+from .restmap import corrections, hinge_limits
 
 LIMBS = {"l_arm": ("l_shoulder", "l_elbow", "l_radiocarpal"), "r_arm": ("r_shoulder", "r_elbow", "r_radiocarpal"),
          "l_leg": ("l_hip", "l_knee", "l_talocrural"), "r_leg": ("r_hip", "r_knee", "r_talocrural")}
-
-
-def _bone_dir(skel: Skeleton, j: int) -> np.ndarray | None:
-    """Rest direction (world) from joint j to the mean of its children, or None for a leaf."""
-    kids = np.flatnonzero(skel.parents == j)
-    if not len(kids):
-        return None
-    d = skel.centers[kids].mean(axis=0) - skel.centers[j]
-    n = np.linalg.norm(d)
-    return d / n if n > 1e-9 else None
-
-
-def _align(a: np.ndarray | None, b: np.ndarray | None) -> np.ndarray:
-    """Smallest rotation taking unit a onto unit b (identity when either is missing)."""
-    if a is None or b is None:
-        return np.eye(3)
-    v, c = np.cross(a, b), float(np.dot(a, b))
-    if c < -1 + 1e-9:  # opposite: turn half way round any axis normal to a
-        axis = np.cross(a, [1.0, 0, 0]) if abs(a[0]) < 0.9 else np.cross(a, [0, 1.0, 0])
-        axis /= np.linalg.norm(axis)
-        return 2 * np.outer(axis, axis) - np.eye(3)
-    k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + k + k @ k / (1 + c)
 
 
 def _chain_length(skel: Skeleton, a: str, b: str) -> float:
@@ -59,23 +42,27 @@ def _chain_length(skel: Skeleton, a: str, b: str) -> float:
 @dataclass
 class Retargeter:
     """Map clips of ``source`` onto ``target``. ``names`` maps source joint names to H-Anim names (default:
-    detected); ``ik_limbs`` are the LIMBS keys re-solved in task space."""
+    detected); ``ik_limbs`` are the LIMBS keys re-solved in task space; ``profile`` (whose skeleton must be
+    ``target``) restricts the match to the joints the robot drives and gives the hinges their servo limits."""
 
     source: Skeleton
     target: Skeleton
     names: dict[str, str] | None = None
     ik_limbs: tuple[str, ...] = ()
+    profile: Profile | None = None
     pairs: list[tuple[int, int]] = field(init=False)
 
     def __post_init__(self):
         names = self.names if self.names is not None else namemaps.detect(self.source.names)[1]
-        self.pairs = [(self.source.index(s), self.target.index(h)) for s, h in names.items() if h in self.target]
+        driven = None if self.profile is None else {0} | {self.target.index(a.joint) for a in self.profile.actuators}
+        self.pairs = [(self.source.index(s), self.target.index(h)) for s, h in names.items() if h in self.target
+                      and (driven is None or self.target.index(h) in driven)]
         if not self.pairs:
             raise RetargetError(f"no joint of {self.source.name!r} matches a joint of {self.target.name!r}; "
                                 "give a name map")
+        self.pairs.sort(key=lambda p: p[1])  # parents first, as the hinge rule needs
         self._s_of_t = {t: s for s, t in self.pairs}
-        # rest correction per matched joint: target rest bone direction -> source rest bone direction
-        self._corr = {t: _align(_bone_dir(self.target, t), _bone_dir(self.source, s)) for s, t in self.pairs}
+        self._corr = corrections(self.source, self.target, self._s_of_t, None if self.profile is None else hinge_limits(self.profile))
         src_root = self._s_of_t.get(0)
         if src_root is None:
             raise RetargetError("the source has no joint that maps onto the target's root")

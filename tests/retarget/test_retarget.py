@@ -63,3 +63,51 @@ def test_no_common_joint_is_a_clear_error():
     alien = Skeleton(["blob", "tentacle"], [-1, 0], [[0, 0, 0], [0, 1, 0]])
     with pytest.raises(RetargetError, match="no joint of"):
         Retargeter(alien, humanoid(1))
+
+
+def _rest_clip(skel, frames=1):
+    return Clip(skel, np.tile([1.0, 0, 0, 0], (frames, len(skel), 1)), np.broadcast_to(skel.centers[0], (frames, 3)),
+                30)
+
+
+def test_a_mixamo_hips_whose_children_point_down_keeps_the_body_upright():
+    from tests.retarget.mocap_clips import walk_clip
+
+    src = walk_clip("mixamo", frames=1)
+    s = src.skeleton
+    kids = [c for c in range(len(s)) if s.parents[c] == 0]
+    assert (s.centers[kids] - s.centers[0]).mean(axis=0)[1] < 0  # the case that folded the body over
+    out = Retargeter(s, humanoid(1))(_rest_clip(s))
+    p, t = out.positions()[0], out.skeleton
+    assert p[t.index("skullbase"), 1] > p[t.index("humanoid_root"), 1] + 0.5
+    assert p[t.index("humanoid_root"), 1] > p[t.index("l_knee"), 1] + 0.2
+    # T-pose rest onto an arms-down rest: the arms go out sideways, the legs stay down
+    arm = p[t.index("l_elbow")] - p[t.index("l_shoulder")]
+    assert arm[0] / np.linalg.norm(arm) > 0.99
+
+
+def test_a_straight_source_knee_is_the_targets_straightest_knee():
+    from robot.profile import load_profile
+    from tests.retarget.mocap_clips import walk_clip
+
+    s = walk_clip("cmu", frames=1).skeleton
+    # an H-Anim body can straighten its knee: the shank lines up with the thigh
+    out = Retargeter(s, humanoid(1))(_rest_clip(s))
+    assert np.allclose(_bone_dirs(out, "l_hip", "l_knee"), _bone_dirs(out, "l_knee", "l_talocrural"), atol=1e-9)
+    # the robot's knee servo stops at the rest bend: a straight knee is its rest knee, not 18 degrees past it
+    prof = load_profile("profiles/sim_humanoid.toml")
+    out = Retargeter(s, prof.skeleton, profile=prof)(_rest_clip(s))
+    k = prof.skeleton.index("l_knee")
+    assert np.allclose(np.abs(out.rotations[0, k]), [1, 0, 0, 0], atol=1e-9)
+
+
+def test_several_bones_fix_a_joints_turn_and_one_bone_its_direction():
+    from retarget.restmap import fit_rotation
+    from rig.rotation import quat_to_matrix
+
+    r = quat_to_matrix(quat_from_axis_angle([0.3, 1.0, -0.2], 0.8))
+    a = np.array([[0.1, -1, 0], [-0.1, -1, 0], [0, 1, -0.2]])
+    assert np.allclose(fit_rotation(a, a @ r.T), r, atol=1e-12)
+    one = fit_rotation(a[:1], a[:1] @ r.T)
+    d = a[0] / np.linalg.norm(a[0])
+    assert np.allclose(one @ d, r @ d, atol=1e-12)
