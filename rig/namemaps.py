@@ -51,52 +51,40 @@ def _mixamo() -> dict[str, str]:
     return m
 
 
-def _biovision() -> dict[str, str]:
-    m = {"Hips": "humanoid_root", "Chest": "vl5", "Chest2": "vt10", "Chest3": "vt6", "Chest4": "vt1", "Neck": "vc4",
-         "Head": "skullbase"}
-    for side, s in _SIDES:
-        m.update({f"{side}Collar": f"{s}_sternoclavicular", f"{side}Shoulder": f"{s}_shoulder",
-                  f"{side}Elbow": f"{s}_elbow", f"{side}Wrist": f"{s}_radiocarpal", f"{side}Hip": f"{s}_hip",
-                  f"{side}Knee": f"{s}_knee", f"{side}Ankle": f"{s}_talocrural",
-                  f"{side}Toe": f"{s}_metatarsophalangeal"})
+def _expand(middle: dict[str, str], sided: dict[str, str], sides=_SIDES) -> dict[str, str]:
+    """A map from midline names and ``{S}``-patterned limb names (``{S}Knee`` -> ``knee``) for both sides."""
+    m = dict(middle)
+    for side, s in sides:
+        m.update({pattern.format(S=side): f"{s}_{joint}" for pattern, joint in sided.items()})
     return m
 
 
-def _uplow() -> dict[str, str]:
-    m = {"Hips": "humanoid_root", "Chest": "vl5", "Neck": "vc4", "Head": "skullbase"}
-    for side, s in _SIDES:
-        m.update({f"{side}Collar": f"{s}_sternoclavicular", f"{side}UpArm": f"{s}_shoulder",
-                  f"{side}LowArm": f"{s}_elbow", f"{side}Hand": f"{s}_radiocarpal", f"{side}UpLeg": f"{s}_hip",
-                  f"{side}LowLeg": f"{s}_knee", f"{side}Foot": f"{s}_talocrural",
-                  f"{side}Toe": f"{s}_metatarsophalangeal"})
-    return m
+_LR = (("L", "l"), ("R", "r"))
+
+_BIOVISION = _expand({"Hips": "humanoid_root", "Chest": "vl5", "Chest2": "vt10", "Chest3": "vt6", "Chest4": "vt1",
+                      "Neck": "vc4", "Head": "skullbase"},
+                     {"{S}Collar": "sternoclavicular", "{S}Shoulder": "shoulder", "{S}Elbow": "elbow",
+                      "{S}Wrist": "radiocarpal", "{S}Hip": "hip", "{S}Knee": "knee", "{S}Ankle": "talocrural",
+                      "{S}Toe": "metatarsophalangeal"})
+_UPLOW = _expand({"Hips": "humanoid_root", "Chest": "vl5", "Neck": "vc4", "Head": "skullbase"},
+                 {"{S}Collar": "sternoclavicular", "{S}UpArm": "shoulder", "{S}LowArm": "elbow",
+                  "{S}Hand": "radiocarpal", "{S}UpLeg": "hip", "{S}LowLeg": "knee", "{S}Foot": "talocrural",
+                  "{S}Toe": "metatarsophalangeal"})
+_BANDAI = _expand({"Hips": "humanoid_root", "Spine": "vl5", "Chest": "vt6", "Neck": "vc4", "Head": "skullbase"},
+                  {"Shoulder_{S}": "sternoclavicular", "UpperArm_{S}": "shoulder", "LowerArm_{S}": "elbow",
+                   "Hand_{S}": "radiocarpal", "UpperLeg_{S}": "hip", "LowerLeg_{S}": "knee", "Foot_{S}": "talocrural",
+                   "Toes_{S}": "metatarsophalangeal"}, _LR)
+# MakeHuman's default rig: spine05 is the lowest spine bone; the 02 bones of arm and leg are twist bones, unmapped
+_MAKEHUMAN = _expand({"root": "humanoid_root", "spine05": "vl5", "spine04": "vl3", "spine03": "vl1", "spine02": "vt10",
+                      "spine01": "vt1", "neck01": "vc4", "neck02": "vc2", "head": "skullbase"},
+                     {"clavicle.{S}": "sternoclavicular", "shoulder01.{S}": "acromioclavicular",
+                      "upperarm01.{S}": "shoulder", "lowerarm01.{S}": "elbow", "wrist.{S}": "radiocarpal",
+                      "upperleg01.{S}": "hip", "lowerleg01.{S}": "knee", "foot.{S}": "talocrural",
+                      "toe1-1.{S}": "metatarsophalangeal"}, _LR)
 
 
-def _bandai() -> dict[str, str]:
-    m = {"Hips": "humanoid_root", "Spine": "vl5", "Chest": "vt6", "Neck": "vc4", "Head": "skullbase"}
-    for s, side in (("l", "L"), ("r", "R")):
-        m.update({f"Shoulder_{side}": f"{s}_sternoclavicular", f"UpperArm_{side}": f"{s}_shoulder",
-                  f"LowerArm_{side}": f"{s}_elbow", f"Hand_{side}": f"{s}_radiocarpal", f"UpperLeg_{side}": f"{s}_hip",
-                  f"LowerLeg_{side}": f"{s}_knee", f"Foot_{side}": f"{s}_talocrural",
-                  f"Toes_{side}": f"{s}_metatarsophalangeal"})
-    return m
-
-
-def _makehuman() -> dict[str, str]:
-    # spine05 is the lowest spine bone; the 02 bones of arm and leg are twist bones, left unmapped
-    m = {"root": "humanoid_root", "spine05": "vl5", "spine04": "vl3", "spine03": "vl1", "spine02": "vt10",
-         "spine01": "vt1", "neck01": "vc4", "neck02": "vc2", "head": "skullbase"}
-    for s, side in (("l", "L"), ("r", "R")):
-        m.update({f"clavicle.{side}": f"{s}_sternoclavicular", f"shoulder01.{side}": f"{s}_acromioclavicular",
-                  f"upperarm01.{side}": f"{s}_shoulder", f"lowerarm01.{side}": f"{s}_elbow",
-                  f"wrist.{side}": f"{s}_radiocarpal", f"upperleg01.{side}": f"{s}_hip",
-                  f"lowerleg01.{side}": f"{s}_knee", f"foot.{side}": f"{s}_talocrural",
-                  f"toe1-1.{side}": f"{s}_metatarsophalangeal"})
-    return m
-
-
-BUILTIN = {"cmu": _cmu(), "mixamo": _mixamo(), "biovision": _biovision(), "uplow": _uplow(), "bandai": _bandai(),
-           "makehuman": _makehuman()}
+BUILTIN = {"cmu": _cmu(), "mixamo": _mixamo(), "biovision": _BIOVISION, "uplow": _UPLOW, "bandai": _BANDAI,
+           "makehuman": _MAKEHUMAN}
 
 
 def _strip(name: str) -> str:
