@@ -53,6 +53,8 @@ class Retargeter:
     pairs: list[tuple[int, int]] = field(init=False)
 
     def __post_init__(self):
+        if self.profile is not None and self.target.names != self.profile.skeleton.names:
+            raise RetargetError(f"the target is not the skeleton of profile {self.profile.name!r}")
         names = self.names if self.names is not None else namemaps.detect(self.source.names)[1]
         driven = None if self.profile is None else {0} | {self.target.index(a.joint) for a in self.profile.actuators}
         self.pairs = [(self.source.index(s), self.target.index(h)) for s, h in names.items() if h in self.target
@@ -60,9 +62,10 @@ class Retargeter:
         if not self.pairs:
             raise RetargetError(f"no joint of {self.source.name!r} matches a joint of {self.target.name!r}; "
                                 "give a name map")
-        self.pairs.sort(key=lambda p: p[1])  # parents first, as the hinge rule needs
+        self.pairs.sort(key=lambda p: p[1])  # target order, parents first
         self._s_of_t = {t: s for s, t in self.pairs}
-        self._corr = corrections(self.source, self.target, self._s_of_t, None if self.profile is None else hinge_limits(self.profile))
+        hinges = None if self.profile is None else hinge_limits(self.profile)
+        self._corr = corrections(self.source, self.target, self._s_of_t, hinges)
         src_root = self._s_of_t.get(0)
         if src_root is None:
             raise RetargetError("the source has no joint that maps onto the target's root")
