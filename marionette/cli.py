@@ -17,7 +17,7 @@ from rig import RigError
 from viewer import ViewerError
 
 USER_ERRORS = (RigError, BusError, RobotError, RetargetError, ViewerError)
-COMMAND_MODULES = ("rig", "sim", "serial", "calibrate", "ik", "walk", "view", "puppet", "demo")
+COMMAND_MODULES = ("rig", "sim", "serial", "calibrate", "ik", "walk", "view", "puppet", "demo", "retarget")
 
 app = typer.Typer(name="marionette", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
                   help="Hardware puppeteering and robot retargeting on simulated or real servo buses.")
