@@ -111,7 +111,8 @@ def ground(clip: Clip, profile: Profile, reach: dict[str, float]) -> tuple[Clip,
             report[key]["heel_off_frames"] = int(len(rows))
             report[key]["heel_off_max_deg"] = round(float(np.degrees(angle.max(initial=0.0))), 1)
         out.rotations[:, limb.joints] = q
-        report[key].update({"frames_out_of_reach": int((~info.reached).sum()),
+        report[key].update({"joints_resolved": [hip, knee, ankle], "frames_resolved": f,
+                            "frames_out_of_reach": int((~info.reached).sum()),
                             "frames_outside_limits": int((~info.limits_ok).sum()),
                             "max_foot_error_m": round(float(np.max(info.error, initial=0.0)), 6)})
     report["root_lowered_frames"] = int((drop > 1e-9).sum())
@@ -119,8 +120,10 @@ def ground(clip: Clip, profile: Profile, reach: dict[str, float]) -> tuple[Clip,
     return out, report
 
 
-#: plantar flexions (rad) tried, smallest first, for a foot the leg cannot hold flat within its limits
+#: plantar flexions (rad) tried, smallest first, for a foot the leg cannot hold flat within its limits; the first
+#: that works is then narrowed by bisection, so the heel rises smoothly rather than in 5-degree steps
 HEEL_OFF = np.radians(np.arange(5.0, 50.0, 5.0))
+BISECT = 5
 
 
 def _heel_off(limb, pos, rot, base, pts, info):
@@ -133,19 +136,30 @@ def _heel_off(limb, pos, rot, base, pts, info):
         return None
     sole = pts[pts[:, 1] <= pts[:, 1].min() + 1e-9]
     pivot = sole[np.argmax(sole[:, 2])]
-    best_q, best_info, angle = None, None, np.zeros(len(rows))
+    contact = pos[rows] + rot[rows] @ pivot
+
+    def tilted(beta, k):  # the leg solved with the foot of rows k turned by beta (rad, per row) about the pivot
+        r = rot[rows[k]] @ axis_matrix(0, beta)
+        return limb.solve(contact[k] - r @ pivot, r, base=base[rows[k]])
+
+    q, found = np.zeros((len(rows), 3, 4)), np.zeros(len(rows))
+    ok, err = np.zeros(len(rows), bool), np.zeros(len(rows))
     left = np.ones(len(rows), bool)
     for beta in HEEL_OFF:
-        r = rot[rows] @ axis_matrix(0, beta)
-        contact = pos[rows] + rot[rows] @ pivot
-        q, inf = limb.solve(contact - r @ pivot, r, base=base[rows])
-        if best_q is None:
-            best_q, best_info = q, inf
-        take = left & inf.limits_ok
-        best_q[take], best_info.limits_ok[take], best_info.error[take] = q[take], True, inf.error[take]
-        angle[take] = beta
-        left &= ~take
+        k = np.flatnonzero(left)
+        qk, inf = tilted(np.full(len(k), beta), k)
+        take = k[inf.limits_ok]
+        q[take], ok[take], err[take], found[take] = qk[inf.limits_ok], True, inf.error[inf.limits_ok], beta
+        left[take] = False
         if not left.any():
             break
-    keep = angle > 0
-    return rows[keep], best_q[keep], best_info.limits_ok[keep], best_info.error[keep], angle[keep]
+    k = np.flatnonzero(ok)
+    lo, hi = np.maximum(found[k] - HEEL_OFF[0], 0.0), found[k]
+    for _ in range(BISECT):
+        mid = 0.5 * (lo + hi)
+        qk, inf = tilted(mid, k)
+        good = inf.limits_ok
+        q[k[good]], err[k[good]] = qk[good], inf.error[good]
+        hi, lo = np.where(good, mid, hi), np.where(good, lo, mid)
+    found[k] = hi
+    return rows[k], q[k], ok[k], err[k], found[k]

@@ -126,7 +126,8 @@ def _resolve_arms(clip: Clip, profile: Profile) -> dict:
         clip.rotations[bad] = rot
         # the solver's answer is inside every limit either way; where no swivel reaches the hand within them it
         # is the closest it found, and the hand misses by ``error``
-        out[key] = {"frames_resolved": int(bad.sum()), "frames_hand_on_target": int((info.error < 1e-6).sum()),
+        out[key] = {"joints_resolved": list(names), "frames_resolved": int(bad.sum()),
+                    "frames_hand_on_target": int((info.error < 1e-6).sum()),
                     "max_hand_error_m": round(float(info.error.max()), 6)}
     return out
 
