@@ -1,9 +1,14 @@
 """Joint-name maps from common motion-capture skeletons onto H-Anim 2.0 names.
 
-Built in: ``cmu`` (the CMU BVH conversions), ``mixamo`` (any ``prefix:`` such as ``mixamorig:`` is ignored) and
-``hanim`` (H-Anim 2.0 or 1.x names). :func:`detect` picks the map that explains most of a file's names; a user map
-is a JSON or TOML table ``{file_name = "hanim_name"}`` read by :func:`load_map`. Joints a map does not name (CMU's
-zero-length LHipJoint, finger ends ...) are simply not mapped.
+Built in: ``cmu`` (the CMU BVH conversions), ``mixamo`` (any ``prefix:`` such as ``mixamorig:`` is ignored),
+``biovision`` (LeftCollar / LeftShoulder / LeftElbow / LeftWrist, LeftHip / LeftKnee / LeftAnkle, Chest),
+``uplow`` (LeftUpArm / LeftLowArm / LeftUpLeg / LeftLowLeg), ``bandai`` (the Bandai-Namco motion data set:
+UpperLeg_L, LowerArm_L ...), ``makehuman`` (MakeHuman's default rig: upperleg01.L, lowerarm01.L, spine05 ...) and
+``hanim`` (H-Anim 2.0 or 1.x names). The same word means different joints in different conventions (Biovision's
+LeftShoulder is the shoulder, CMU's the clavicle), so :func:`detect` picks the one map that explains most of a
+file's names rather than merging them, and :func:`coverage` says how many each explains. A user map is a JSON or
+TOML table ``{file_name = "hanim_name"}`` read by :func:`load_map`. Joints a map does not name (CMU's zero-length
+LHipJoint, twist bones, finger ends ...) are simply not mapped.
 """
 from __future__ import annotations
 
@@ -46,7 +51,40 @@ def _mixamo() -> dict[str, str]:
     return m
 
 
-BUILTIN = {"cmu": _cmu(), "mixamo": _mixamo()}
+def _expand(middle: dict[str, str], sided: dict[str, str], sides=_SIDES) -> dict[str, str]:
+    """A map from midline names and ``{S}``-patterned limb names (``{S}Knee`` -> ``knee``) for both sides."""
+    m = dict(middle)
+    for side, s in sides:
+        m.update({pattern.format(S=side): f"{s}_{joint}" for pattern, joint in sided.items()})
+    return m
+
+
+_LR = (("L", "l"), ("R", "r"))
+
+_BIOVISION = _expand({"Hips": "humanoid_root", "Chest": "vl5", "Chest2": "vt10", "Chest3": "vt6", "Chest4": "vt1",
+                      "Neck": "vc4", "Head": "skullbase"},
+                     {"{S}Collar": "sternoclavicular", "{S}Shoulder": "shoulder", "{S}Elbow": "elbow",
+                      "{S}Wrist": "radiocarpal", "{S}Hip": "hip", "{S}Knee": "knee", "{S}Ankle": "talocrural",
+                      "{S}Toe": "metatarsophalangeal"})
+_UPLOW = _expand({"Hips": "humanoid_root", "Chest": "vl5", "Neck": "vc4", "Head": "skullbase"},
+                 {"{S}Collar": "sternoclavicular", "{S}UpArm": "shoulder", "{S}LowArm": "elbow",
+                  "{S}Hand": "radiocarpal", "{S}UpLeg": "hip", "{S}LowLeg": "knee", "{S}Foot": "talocrural",
+                  "{S}Toe": "metatarsophalangeal"})
+_BANDAI = _expand({"Hips": "humanoid_root", "Spine": "vl5", "Chest": "vt6", "Neck": "vc4", "Head": "skullbase"},
+                  {"Shoulder_{S}": "sternoclavicular", "UpperArm_{S}": "shoulder", "LowerArm_{S}": "elbow",
+                   "Hand_{S}": "radiocarpal", "UpperLeg_{S}": "hip", "LowerLeg_{S}": "knee", "Foot_{S}": "talocrural",
+                   "Toes_{S}": "metatarsophalangeal"}, _LR)
+# MakeHuman's default rig: spine05 is the lowest spine bone; the 02 bones of arm and leg are twist bones, unmapped
+_MAKEHUMAN = _expand({"root": "humanoid_root", "spine05": "vl5", "spine04": "vl3", "spine03": "vl1", "spine02": "vt10",
+                      "spine01": "vt1", "neck01": "vc4", "neck02": "vc2", "head": "skullbase"},
+                     {"clavicle.{S}": "sternoclavicular", "shoulder01.{S}": "acromioclavicular",
+                      "upperarm01.{S}": "shoulder", "lowerarm01.{S}": "elbow", "wrist.{S}": "radiocarpal",
+                      "upperleg01.{S}": "hip", "lowerleg01.{S}": "knee", "foot.{S}": "talocrural",
+                      "toe1-1.{S}": "metatarsophalangeal"}, _LR)
+
+
+BUILTIN = {"cmu": _cmu(), "mixamo": _mixamo(), "biovision": _BIOVISION, "uplow": _UPLOW, "bandai": _BANDAI,
+           "makehuman": _MAKEHUMAN}
 
 
 def _strip(name: str) -> str:
@@ -79,10 +117,17 @@ def apply(names, mapping: dict[str, str] | str) -> dict[str, str]:
     return out
 
 
+def coverage(names) -> dict[str, int]:
+    """How many of ``names`` each built-in map explains, best first."""
+    names = list(names)
+    counts = {k: len(apply(names, k)) for k in ("hanim", *BUILTIN)}
+    return dict(sorted(counts.items(), key=lambda kv: -kv[1]))  # stable: ties keep the listed order
+
+
 def detect(names) -> tuple[str, dict[str, str]]:
     """The built-in map that covers most of ``names``: (map name, mapping)."""
     names = list(names)
-    best = max(["hanim", *BUILTIN], key=lambda k: len(apply(names, k)))
+    best = next(iter(coverage(names)))
     return best, apply(names, best)
 
 
