@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .clip import Clip
-from .errors import RigError, read_file
+from .errors import MAX_VALUE, RigError, bad_number, check_depth, check_numbers, read_file
 from .rotation import axis_quat, quat_identity, quat_mul, quat_normalize, quat_to_euler
 from .skeleton import Site, Skeleton
 
@@ -24,6 +24,8 @@ _ROT = {"Xrotation": "X", "Yrotation": "Y", "Zrotation": "Z"}
 _POS = {"Xposition": 0, "Yposition": 1, "Zposition": 2}
 DEFAULT_ROOT_CHANNELS = ("Xposition", "Yposition", "Zposition", "Zrotation", "Yrotation", "Xrotation")
 DEFAULT_JOINT_CHANNELS = ("Zrotation", "Yrotation", "Xrotation")
+#: shortest frame a file may ask for (1 MHz); anything shorter is a typo or a unit slip, not motion to play
+MIN_FRAME_TIME = 1e-6
 
 
 @dataclass
@@ -61,9 +63,16 @@ class _Tokens:
     def number(self, what: str) -> float:
         tok, n = self.next(what)
         try:
-            return float(tok)
+            v = float(tok)
         except ValueError:
             raise RigError(f"expected a number for {what}, found {tok!r}", self.path, n) from None
+        why = bad_number(v)
+        if why:
+            raise RigError(f"{what}: {why}", self.path, n)
+        return v
+
+    def vector(self, what: str) -> tuple:
+        return self.number(f"{what} x"), self.number(f"{what} y"), self.number(f"{what} z")
 
     def integer(self, what: str) -> int:
         tok, n = self.next(what)
@@ -73,44 +82,56 @@ class _Tokens:
             raise RigError(f"expected a whole number for {what}, found {tok!r}", self.path, n) from None
 
 
-def _parse_joint(tk: _Tokens, name: str, parent: int, joints: list, line: int):
-    tk.expect("{")
-    me = len(joints)
-    j = _Joint(name, parent, (0.0, 0.0, 0.0), line=line)
-    joints.append(j)
-    while True:
+def _parse_hierarchy(tk: _Tokens, root: str, line: int) -> list[_Joint]:
+    """The joints below ROOT, parents first. Iterative: a stack of open joints, so depth costs no recursion."""
+    joints: list[_Joint] = []
+    open_: list[int] = []  # indices of the joints whose '}' is still to come
+
+    def begin(name, parent, n):
+        tk.expect("{")
+        check_depth(len(open_) + 1, f"joint {name}", tk.path, n)
+        open_.append(len(joints))
+        joints.append(_Joint(name, parent, (0.0, 0.0, 0.0), line=n))
+
+    begin(root, -1, line)
+    while open_:
+        j = joints[open_[-1]]
+        name = j.name
         tok, n = tk.next("'}'")
         if tok == "OFFSET":
-            j.offset = (tk.number("OFFSET x"), tk.number("OFFSET y"), tk.number("OFFSET z"))
+            j.offset = tk.vector("OFFSET")
         elif tok == "CHANNELS":
             count = tk.integer("the channel count")
             if not 0 <= count <= 6:
                 raise RigError(f"joint {name}: CHANNELS count must be 0..6, got {count}", tk.path, n)
+            if j.channels:
+                raise RigError(f"joint {name}: a second CHANNELS line", tk.path, n)
             for _ in range(count):
                 ch, cn = tk.next(f"{count} channel names")
                 if ch not in _ROT and ch not in _POS:
                     if ch in ("JOINT", "End", "}", "OFFSET", "CHANNELS"):
                         raise RigError(f"joint {name}: CHANNELS says {count} but lists {len(j.channels)}",
                                        tk.path, n)
-                    raise RigError(f"joint {name}: unknown channel {ch!r}", tk.path, cn)
+                    raise RigError(f"joint {name}: unknown channel {ch!r} (known: {', '.join([*_POS, *_ROT])})",
+                                   tk.path, cn)
                 j.channels.append(ch)
-            rot = [c for c in j.channels if c in _ROT]
-            if len(set(rot)) != len(rot) or len(set(j.channels)) != len(j.channels):
+            if len(set(j.channels)) != len(j.channels):
                 raise RigError(f"joint {name}: a channel is listed twice", tk.path, n)
         elif tok == "JOINT":
             child, cn = tk.next("a joint name")
-            _parse_joint(tk, child, me, joints, cn)
+            begin(child, open_[-1], cn)
         elif tok == "End":
             tk.expect("Site")
             tk.expect("{")
             tk.expect("OFFSET")
-            off = (tk.number("OFFSET x"), tk.number("OFFSET y"), tk.number("OFFSET z"))
+            off = tk.vector("End Site OFFSET")
             tk.expect("}")
             j.end_sites.append(off)
         elif tok == "}":
-            return
+            open_.pop()
         else:
             raise RigError(f"unknown keyword {tok!r} in joint {name}", tk.path, n)
+    return joints
 
 
 def _split_lines(text: str):
@@ -136,8 +157,7 @@ def parse_bvh(text: str, path: str | os.PathLike = "<bvh>") -> Clip:
     if tok != "ROOT":
         raise RigError(f"expected ROOT, found {tok!r}", path, n)
     name, n = tk.next("the root name")
-    joints: list[_Joint] = []
-    _parse_joint(tk, name, -1, joints, n)
+    joints = _parse_hierarchy(tk, name, n)
     if tk.i < len(tk.items):
         tok, n = tk.items[tk.i]
         raise RigError(f"unexpected {tok!r} after the hierarchy (only one ROOT is supported; MOTION expected)", path, n)
@@ -158,11 +178,13 @@ def parse_bvh(text: str, path: str | os.PathLike = "<bvh>") -> Clip:
     frame_time = _header_number(tl, "Frame Time:", path, tn, float)
     if frames < 0:
         raise RigError(f"Frames must not be negative, got {frames}", path, fn)
-    if not frame_time > 0:
-        raise RigError(f"Frame Time must be positive, got {frame_time}", path, tn)
+    # a motor or a renderer is paced by this: zero, negative, NaN and sub-microsecond frames are refused
+    if not MIN_FRAME_TIME <= frame_time <= MAX_VALUE:
+        raise RigError(f"Frame Time must be a finite number of seconds of at least {MIN_FRAME_TIME:g}, "
+                       f"got {frame_time}", path, tn)
     body = [(n, l) for n, l in rest if n > tn and l.strip()]
     nch = sum(len(j.channels) for j in joints)
-    data = _motion_block(body, frames, nch, path, tn)
+    data = _motion_block(body, frames, nch, path, fn)
     return _to_clip(joints, data, 1.0 / frame_time, path)
 
 
@@ -176,31 +198,44 @@ def _header_number(line, label, path, n, cast):
         raise RigError(f"{label} needs a number, found {s[len(label):].strip()!r}", path, n) from None
 
 
-def _motion_block(body, frames, nch, path, header_line) -> np.ndarray:
-    if len(body) < frames:
-        last = body[-1][0] if body else header_line
-        raise RigError(f"motion rows missing: 'Frames: {frames}' but {len(body)} rows", path, last)
-    if len(body) > frames:
-        raise RigError(f"{len(body) - frames} motion rows beyond 'Frames: {frames}'", path, body[frames][0])
+def _motion_block(body, frames, nch, path, frames_line) -> np.ndarray:
+    if len(body) != frames:
+        last = body[-1][0] if body else frames_line
+        if len(body) < frames:
+            raise RigError(f"motion rows missing: 'Frames: {frames}' (line {frames_line}) but the file has {len(body)}",
+                           path, last)
+        raise RigError(f"{len(body) - frames} motion rows beyond 'Frames: {frames}' (line {frames_line})",
+                       path, body[frames][0])
     if frames == 0:
         return np.zeros((0, nch))
-    try:  # fast path: numpy's C parser checks every row's width; the slow path below only names the culprit
-        data = np.loadtxt(io.StringIO("\n".join(l for _, l in body)), dtype=np.float64, ndmin=2)
-        if data.shape == (frames, nch):
-            return data
+    data = None
+    try:  # fast path: numpy's C parser checks every row's width; the loop below reads what it refuses
+        data = np.loadtxt(io.StringIO("\n".join(l for _, l in body)), dtype=np.float64, ndmin=2, comments=None)
     except ValueError:
         pass
-    for n, l in body:
-        toks = l.split()
-        if len(toks) != nch:
-            what = "short" if len(toks) < nch else "long"
-            raise RigError(f"motion row is {what}: {len(toks)} values, the hierarchy has {nch} channels", path, n)
-        for t in toks:
+    if data is None or data.shape != (frames, nch):
+        rows = []
+        for n, l in body:
+            toks = l.split()
+            if len(toks) != nch:
+                what = "short" if len(toks) < nch else "long"
+                raise RigError(f"motion row is {what}: {len(toks)} values, the hierarchy has {nch} channels",
+                               path, n)
             try:
-                float(t)
+                rows.append([float(t) for t in toks])
             except ValueError:
-                raise RigError(f"motion row has a value that is not a number: {t!r}", path, n) from None
-    raise RigError("motion block could not be read", path, header_line)  # unreachable in practice
+                bad = next(t for t in toks if not _is_float(t))
+                raise RigError(f"motion row has a value that is not a number: {bad!r}", path, n) from None
+        data = np.array(rows, dtype=np.float64).reshape(frames, nch)
+    return check_numbers(data, "motion value", path, lines=[n for n, _ in body])
+
+
+def _is_float(tok: str) -> bool:
+    try:
+        float(tok)
+        return True
+    except ValueError:
+        return False
 
 
 def _to_clip(joints: list[_Joint], data: np.ndarray, rate: float, path) -> Clip:
@@ -268,40 +303,32 @@ def format_bvh(clip: Clip, channels: dict[str, list[str]] | None = None) -> str:
         chans.append(c)
     out = io.StringIO()
     out.write("HIERARCHY\n")
-    children = [[] for _ in skel.names]
-    for i in range(1, len(skel)):
-        children[skel.parents[i]].append(i)
+    bad = next((n for n in skel.names if len(n.split()) != 1 or n != n.strip() or n in ("{", "}")), None)
+    if bad is not None:  # BVH names are single tokens: writing this one would make a file no reader parses
+        raise RigError(f"joint name {bad!r} cannot be written to BVH (it must be one word without spaces)")
+    has_children = np.bincount(skel.parents[1:], minlength=len(skel)) > 0
     site_of = {}
     for s in skel.sites:
         site_of.setdefault(s.joint, []).append(s)
     offsets = skel.offsets
-
-    def emit(i, depth):
+    order: list[int] = []
+    for i, depth, entering in skel.walk():
         pad = "\t" * depth
-        kw = "ROOT" if i == 0 else "JOINT"
-        out.write(f"{pad}{kw} {skel.names[i]}\n{pad}{{\n")
-        o = offsets[i]
-        out.write(f"{pad}\tOFFSET {o[0]:.9g} {o[1]:.9g} {o[2]:.9g}\n")
-        out.write(f"{pad}\tCHANNELS {len(chans[i])} {' '.join(chans[i])}\n")
-        for c in children[i]:
-            emit(c, depth + 1)
+        if entering:
+            order.append(i)
+            kw = "ROOT" if i == 0 else "JOINT"
+            o = offsets[i]
+            out.write(f"{pad}{kw} {skel.names[i]}\n{pad}{{\n")
+            out.write(f"{pad}\tOFFSET {o[0]:.9g} {o[1]:.9g} {o[2]:.9g}\n")
+            out.write(f"{pad}\tCHANNELS {len(chans[i])} {' '.join(chans[i])}\n")
+            continue
         ends = site_of.get(i, [])
-        if not children[i] and not ends:
+        if not has_children[i] and not ends:
             ends = [Site("end", i, np.zeros(3))]
         for s in ends:
             e = s.offset
             out.write(f"{pad}\tEnd Site\n{pad}\t{{\n{pad}\t\tOFFSET {e[0]:.9g} {e[1]:.9g} {e[2]:.9g}\n{pad}\t}}\n")
         out.write(f"{pad}}}\n")
-
-    order: list[int] = []
-
-    def dfs(i):
-        order.append(i)
-        for c in children[i]:
-            dfs(c)
-
-    dfs(0)
-    emit(0, 0)
     f = clip.frames
     out.write(f"MOTION\nFrames: {f}\nFrame Time: {1.0 / clip.rate:.9g}\n")
     if f:

@@ -61,6 +61,9 @@ class Skeleton:
             raise RigError("the first joint must be the only root")
         if np.any(self.parents[1:] >= np.arange(1, j)):
             raise RigError("joints must be listed parents first")
+        bad = ~np.isfinite(self.centers).all(axis=1)
+        if bad.any():  # every reader guarantees this; a NaN centre would reach FK, motors and renders silently
+            raise RigError(f"joint {self.names[int(np.argmax(bad))]}: centre is not finite")
         if np.any(self.lower > self.upper):
             bad = self.names[int(np.argwhere(self.lower > self.upper)[0, 0])]
             raise RigError(f"joint {bad}: lower limit above upper limit")
@@ -100,6 +103,21 @@ class Skeleton:
     def children(self, name: str) -> list[str]:
         i = self.index(name)
         return [self.names[c] for c in np.flatnonzero(self.parents == i)]
+
+    def walk(self):
+        """Depth-first walk of the tree without recursion: ``(joint, depth, entering)`` for every joint, once with
+        ``entering`` True before its subtree and once with False after it (writers open and close nesting there).
+        Children come in index order."""
+        children = [[] for _ in self.names]
+        for i in range(1, len(self.names)):
+            children[self.parents[i]].append(i)
+        stack = [(0, 0, True)]
+        while stack:
+            i, depth, entering = stack.pop()
+            yield i, depth, entering
+            if entering:
+                stack.append((i, depth, False))
+                stack.extend((c, depth + 1, True) for c in reversed(children[i]))
 
     def site(self, name: str) -> Site:
         for s in self.sites:

@@ -141,6 +141,26 @@ def _bad(tmp_path, text):
     (GOOD[:GOOD.index("MOTION")].rsplit("}", 1)[0], None, "no MOTION section|ends inside the hierarchy"),
     ("", 1, "empty file"),
     ("HELLO\n", 1, "expected HIERARCHY"),
+    # numbers a motor or a render cannot use, each on the line that holds it
+    (GOOD.replace("OFFSET 0 -0.5 0\n    CHANNELS", "OFFSET 0 nan 0\n    CHANNELS"), 8, "OFFSET y: nan is not a finite"),
+    (GOOD.replace("OFFSET 0 1 0", "OFFSET -inf 1 0"), 4, "OFFSET x: -inf is not a finite"),
+    (GOOD.replace("OFFSET 0 1 0", "OFFSET 0 1e400 0"), 4, "inf is not a finite"),
+    (GOOD.replace("OFFSET 0 1 0", "OFFSET 0 1e300 0"), 4, "too large"),
+    (GOOD.replace("0 1 0 0 0 0 0 0 20", "0 1 0 0 NaN 0 0 0 20"), 20, "motion value: nan is not a finite"),
+    (GOOD.replace("0 1 0 0 0 0 0 0 20", "0 1 0 0 0 0 0 0 Infinity"), 20, "motion value: inf is not a finite"),
+    (GOOD.replace("Frame Time: 0.01", "Frame Time: 0"), 18, "Frame Time must be a finite number of seconds"),
+    (GOOD.replace("Frame Time: 0.01", "Frame Time: -0.01"), 18, "Frame Time must be"),
+    (GOOD.replace("Frame Time: 0.01", "Frame Time: nan"), 18, "Frame Time must be"),
+    (GOOD.replace("Frame Time: 0.01", "Frame Time: inf"), 18, "Frame Time must be"),
+    (GOOD.replace("Frame Time: 0.01", "Frame Time: 1e-300"), 18, "at least 1e-06"),
+    (GOOD.replace("Frames: 2", "Frames: 3"), 20, r"motion rows missing: 'Frames: 3' \(line 17\) but the file has 2"),
+    (GOOD.replace("Frames: 2", "Frames: 1"), 20, r"1 motion rows beyond 'Frames: 1' \(line 17\)"),
+    (GOOD.replace("CHANNELS 3 Zrotation Yrotation Xrotation", "CHANNELS 7 Zrotation Yrotation Xrotation"), 9,
+     "CHANNELS count must be 0..6, got 7"),
+    (GOOD.replace("CHANNELS 3 Zrotation", "CHANNELS 3 Zrotation Yrotation Xrotation\n    CHANNELS 3 Zrotation"), 10,
+     "a second CHANNELS line"),
+    (GOOD.replace("CHANNELS 3 Zrotation Yrotation Xrotation", "CHANNELS 3 Zrotation Zrotation Xrotation"), 9,
+     "listed twice"),
 ])
 def test_bad_files_name_the_file_line_and_problem(tmp_path, broken, line, words):
     err = _bad(tmp_path, broken)
@@ -165,3 +185,38 @@ def test_truncated_motion_never_hangs():
         parse_bvh(truncated, "t.bvh")
     assert parse_bvh(GOOD, "g.bvh").frames == 2
     assert "Frames: 2" in format_bvh(parse_bvh(GOOD, "g.bvh"))
+
+
+def _chain(depth: int) -> str:
+    """A BVH whose joints hang one below the other, ``depth`` joints deep."""
+    head = "".join(f"{'ROOT' if i == 0 else 'JOINT'} j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 1 Xrotation\n" for i in range(depth))
+    return ("HIERARCHY\n" + head + "End Site\n{\nOFFSET 0 1 0\n}\n" + "}\n" * depth
+            + "MOTION\nFrames: 1\nFrame Time: 0.1\n" + " ".join(["5"] * depth) + "\n")
+
+
+def test_a_deep_hierarchy_reads_and_writes_back_and_a_deeper_one_is_refused():
+    from rig.errors import MAX_DEPTH
+    clip = parse_bvh(_chain(MAX_DEPTH), "deep.bvh")
+    assert len(clip.skeleton) == MAX_DEPTH and clip.skeleton.centers[-1][1] == MAX_DEPTH
+    again = parse_bvh(format_bvh(clip), "again.bvh")
+    assert np.allclose(again.positions(), clip.positions())
+    with pytest.raises(RigError, match=f"joint j{MAX_DEPTH} is nested more than {MAX_DEPTH} levels deep") as e:
+        parse_bvh(_chain(1000), "deeper.bvh")
+    assert str(e.value).startswith("deeper.bvh:") and e.value.line == 4 * MAX_DEPTH + 2
+
+
+def test_non_utf8_bytes_are_an_error_naming_the_line_and_a_bom_is_fine(tmp_path):
+    p = tmp_path / "latin1.bvh"
+    p.write_bytes(GOOD.replace("ROOT hips", "ROOT h\xfcfte").encode("latin-1"))
+    with pytest.raises(RigError, match="not UTF-8 text: byte 0xfc at column 7") as e:
+        read_bvh(p)
+    assert e.value.line == 2 and str(e.value).startswith(str(p))
+    p.write_bytes(b"\xef\xbb\xbf" + GOOD.replace("\n", "\r\n").encode())
+    assert np.allclose(read_bvh(p).positions(), parse_bvh(GOOD).positions())
+
+
+def test_a_name_bvh_cannot_hold_is_refused_when_writing():
+    s = humanoid(0)
+    s.names[0] = "humanoid root"
+    with pytest.raises(RigError, match="cannot be written to BVH"):
+        format_bvh(Clip.rest(s))
