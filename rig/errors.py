@@ -89,7 +89,7 @@ def check_numbers(values, what: str, path=None, line: int | None = None, lines=N
     raise RigError(f"{what}: {bad_number(float(a[k]))}", path, line)
 
 
-def check_depth(depth: int, what: str, path=None, line: int | None = None) -> None:
-    """A RigError when a hierarchy reaches past :data:`MAX_DEPTH` levels."""
-    if depth > MAX_DEPTH:
-        raise RigError(f"{what} is nested more than {MAX_DEPTH} levels deep", path, line)
+def check_depth(depth: int, what: str, path=None, line: int | None = None, limit: int = MAX_DEPTH) -> None:
+    """A RigError when a hierarchy reaches past ``limit`` (:data:`MAX_DEPTH`) levels."""
+    if depth > limit:
+        raise RigError(f"{what} is nested more than {limit} levels deep", path, line)

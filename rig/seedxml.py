@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import RigError
+from .errors import RigError, check_depth
 from .skeleton import Site, Skeleton
 from .xmlnodes import Node, escape, floats, parse_xml
 
@@ -28,25 +28,36 @@ def read_seed_xml(path: str | os.PathLike) -> Skeleton:
     if root.tag != "Humanoid":
         raise RigError(f"expected <Humanoid> as the top element, found <{root.tag}>", path, root.line)
     names, parents, centers, lo, hi, segs, sites = [], [], [], [], [], [], []
-
-    def visit(node: Node, parent: int):
+    seen: set[str] = set()
+    joints = [c for c in root.children if c.tag == "Joint"]
+    others = [c for c in root.children if c.tag != "Joint"]
+    if others:
+        raise RigError(f"unknown element <{others[0].tag}> in <Humanoid>", path, others[0].line)
+    if len(joints) != 1:
+        raise RigError(f"<Humanoid> needs exactly one root <Joint>, found {len(joints)}", path, root.line)
+    stack = [(joints[0], -1, 1)]  # (element, parent index, depth): parents are read before children
+    while stack:
+        node, parent, depth = stack.pop()
         if node.tag != "Joint":
             raise RigError(f"unknown element <{node.tag}> (expected Joint)", path, node.line)
         name = node.attrib.get("name")
         if not name:
             raise RigError("<Joint> without a name", path, node.line)
-        if name in names:
+        if name in seen:
             raise RigError(f"joint {name!r} appears twice", path, node.line)
+        check_depth(depth, f"joint {name!r}", path, node.line)
         c = floats(node, "center", 3, path)
         if c is None:
             raise RigError(f"joint {name!r} has no center", path, node.line)
         me = len(names)
+        seen.add(name)
         names.append(name)
         parents.append(parent)
         centers.append(c)
         lo.append(floats(node, "llimit", 3, path, [-np.pi] * 3))
         hi.append(floats(node, "ulimit", 3, path, [np.pi] * 3))
         segs.append("")
+        kids = []
         for ch in node.children:
             if ch.tag == "Segment":
                 segs[me] = ch.attrib.get("name", "")
@@ -58,15 +69,8 @@ def read_seed_xml(path: str | os.PathLike) -> Skeleton:
                         raise RigError("<Site> needs a name and a translation", path, s.line)
                     sites.append((s.attrib["name"], me, t))
             else:
-                visit(ch, me)
-
-    joints = [c for c in root.children if c.tag == "Joint"]
-    others = [c for c in root.children if c.tag != "Joint"]
-    if others:
-        raise RigError(f"unknown element <{others[0].tag}> in <Humanoid>", path, others[0].line)
-    if len(joints) != 1:
-        raise RigError(f"<Humanoid> needs exactly one root <Joint>, found {len(joints)}", path, root.line)
-    visit(joints[0], -1)
+                kids.append((ch, me, depth + 1))
+        stack.extend(reversed(kids))
     centers = np.array(centers, float)
     site_objs = [Site(n, j, np.asarray(t, float) - centers[j]) for n, j, t in sites]
     try:
@@ -77,16 +81,16 @@ def read_seed_xml(path: str | os.PathLike) -> Skeleton:
 
 def write_seed_xml(skel: Skeleton, path: str | os.PathLike) -> None:
     out = [f'<?xml version="1.0" encoding="UTF-8"?>\n<Humanoid name="{escape(skel.name)}" version="2.0">']
-    children = [[] for _ in skel.names]
-    for i in range(1, len(skel)):
-        children[skel.parents[i]].append(i)
     site_pos = skel.site_positions()
 
     def v(a):
         return " ".join(f"{x:.9g}" for x in a)
 
-    def emit(i, depth):
-        pad = "  " * depth
+    for i, depth, entering in skel.walk():
+        pad = "  " * (depth + 1)
+        if not entering:
+            out.append(f"{pad}</Joint>")
+            continue
         out.append(f'{pad}<Joint name="{escape(skel.names[i])}" center="{v(skel.centers[i])}" '
                    f'llimit="{v(skel.lower[i])}" ulimit="{v(skel.upper[i])}">')
         mine = [(k, s) for k, s in enumerate(skel.sites) if s.joint == i]
@@ -95,10 +99,5 @@ def write_seed_xml(skel: Skeleton, path: str | os.PathLike) -> None:
             for k, s in mine:
                 out.append(f'{pad}    <Site name="{escape(s.name)}" translation="{v(site_pos[k])}"/>')
             out.append(f"{pad}  </Segment>")
-        for c in children[i]:
-            emit(c, depth + 1)
-        out.append(f"{pad}</Joint>")
-
-    emit(0, 1)
     out.append("</Humanoid>\n")
     Path(path).write_text("\n".join(out))

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import RigError
+from .errors import RigError, check_depth
 from .skeleton import Site, Skeleton
 from .skin import Skin
 from .xmlnodes import Node, escape, floats, parse_xml
@@ -34,14 +34,19 @@ def read_x3d_with_skin(path: str | os.PathLike) -> tuple[Skeleton, Skin | None]:
         raise RigError(f"<HAnimHumanoid> needs exactly one skeleton root HAnimJoint, found {len(roots)}",
                        path, hum.line)
     names, parents, centers, lo, hi, segs, sites, weights = [], [], [], [], [], [], [], []
+    seen: set[str] = set()
 
-    def visit(node: Node, parent: int):
+    stack = [(roots[0], -1, 1)]  # (joint element, parent index, depth): parents are read before children
+    while stack:
+        node, parent, depth = stack.pop()
         name = node.attrib.get("name")
         if not name:
             raise RigError("<HAnimJoint> without a name", path, node.line)
-        if name in names:
+        if name in seen:
             raise RigError(f"joint {name!r} appears twice in the skeleton", path, node.line)
+        check_depth(depth, f"joint {name!r}", path, node.line)
         me = len(names)
+        seen.add(name)
         names.append(name)
         parents.append(parent)
         centers.append(floats(node, "center", 3, path, [0.0, 0.0, 0.0]))
@@ -54,17 +59,18 @@ def read_x3d_with_skin(path: str | os.PathLike) -> tuple[Skeleton, Skin | None]:
             raise RigError(f"joint {name!r}: {len(idx)} skinCoordIndex values but {len(w)} skinCoordWeight values",
                            path, node.line)
         weights.append((me, idx, w, node.line))
+        kids = []
         for ch in node.children:
             if ch.tag == "HAnimJoint" and "USE" not in ch.attrib:
-                visit(ch, me)
+                kids.append((ch, me, depth + 1))
             elif ch.tag == "HAnimSegment":
                 segs[me] = ch.attrib.get("name", "")
                 for s in ch.iter("HAnimSite"):
                     sites.append(_site(s, me, path))
             elif ch.tag == "HAnimSite":
                 sites.append(_site(ch, me, path))
+        stack.extend(reversed(kids))
 
-    visit(roots[0], -1)
     c = np.array(centers, float)
     site_objs = [Site(n, j, np.asarray(t, float) - c[j]) for n, j, t in sites]
     try:
@@ -131,9 +137,6 @@ def write_x3d(skel: Skeleton, path: str | os.PathLike, skin: Skin | None = None)
            '  <head><component name="HAnim" level="1"/></head>',
            "  <Scene>",
            f'    <HAnimHumanoid DEF="{h}" name="{h}" version="2.0">']
-    children = [[] for _ in skel.names]
-    for i in range(1, len(skel)):
-        children[skel.parents[i]].append(i)
     per_joint = [([], []) for _ in skel.names]
     if skin is not None:
         for vi in range(len(skin.vertices)):
@@ -143,8 +146,11 @@ def write_x3d(skel: Skeleton, path: str | os.PathLike, skin: Skin | None = None)
                     per_joint[skin.joints[vi, k]][1].append(skin.weights[vi, k])
     site_pos = skel.site_positions()
 
-    def emit(i, depth):
-        pad = "  " * depth
+    for i, depth, entering in skel.walk():
+        pad = "  " * (depth + 3)
+        if not entering:
+            out.append(f"{pad}</HAnimJoint>")
+            continue
         n = escape(skel.names[i])
         cf = ' containerField="skeleton"' if i == 0 else ""
         attrs = f'DEF="{h}_{n}" name="{n}" center="{v(skel.centers[i])}" llimit="{v(skel.lower[i])}" ' \
@@ -161,11 +167,6 @@ def write_x3d(skel: Skeleton, path: str | os.PathLike, skin: Skin | None = None)
                 out.append(f'{pad}    <HAnimSite DEF="{h}_{escape(s.name)}" name="{escape(s.name)}" '
                            f'translation="{v(site_pos[k])}"/>')
             out.append(f"{pad}  </HAnimSegment>")
-        for c in children[i]:
-            emit(c, depth + 1)
-        out.append(f"{pad}</HAnimJoint>")
-
-    emit(0, 3)
     for n in skel.names:
         out.append(f'      <HAnimJoint USE="{h}_{escape(n)}" containerField="joints"/>')
     if skin is not None:

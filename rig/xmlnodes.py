@@ -5,10 +5,15 @@ ElementTree drops line numbers; expat has them. Used by the seed XML skeleton an
 from __future__ import annotations
 
 import os
+import re
 import xml.parsers.expat
 from dataclasses import dataclass, field
 
-from .errors import RigError, read_file
+from .errors import MAX_DEPTH, RigError, check_depth, check_numbers, decode_text, read_file
+
+#: elements may nest this much deeper than the joints they hold (X3D, Scene, Transform and Group wrappers)
+WRAPPER_DEPTH = 32
+_DECLARED = re.compile(rb"""^\s*<\?xml[^>]*encoding\s*=\s*["']([A-Za-z0-9._-]+)["']""")
 
 
 @dataclass
@@ -19,21 +24,29 @@ class Node:
     children: list["Node"] = field(default_factory=list)
 
     def iter(self, tag: str | None = None):
-        if tag is None or self.tag == tag:
-            yield self
-        for c in self.children:
-            yield from c.iter(tag)
+        """This element and every one below it, in document order (a stack, not recursion)."""
+        stack = [self]
+        while stack:
+            node = stack.pop()
+            if tag is None or node.tag == tag:
+                yield node
+            stack.extend(reversed(node.children))
 
 
 def parse_xml(path: str | os.PathLike) -> Node:
     """Parse a file into :class:`Node` s; a missing file or malformed XML is a RigError with file and line."""
     data = read_file(path, "file", binary=True)
+    declared = _DECLARED.match(data)
+    if (declared is None or declared.group(1).lower() in (b"utf-8", b"utf8")) and not data.startswith(
+            (b"\xff\xfe", b"\xfe\xff")):
+        decode_text(data, path)  # expat's "not well-formed" would not say that the byte is the problem
     parser = xml.parsers.expat.ParserCreate()
     stack: list[Node] = []
     root: list[Node] = []
 
     def start(tag, attrib):
         node = Node(tag, dict(attrib), parser.CurrentLineNumber)
+        check_depth(len(stack) + 1, f"<{tag}>", path, node.line, MAX_DEPTH + WRAPPER_DEPTH)
         (stack[-1].children if stack else root).append(node)
         stack.append(node)
 
@@ -59,10 +72,16 @@ def floats(node: Node, attr: str, count: int | None, path, default=None) -> list
     try:
         vals = [float(v) for v in raw.replace(",", " ").split()]
     except ValueError:
-        raise RigError(f"<{node.tag}> {attr}={raw!r} is not a list of numbers", path, node.line) from None
+        raise RigError(f"<{node.tag}> {attr}={_short(raw)!r} is not a list of numbers", path, node.line) from None
+    check_numbers(vals, f"<{node.tag}> {attr}", path, node.line)
     if count is not None and len(vals) != count:
         raise RigError(f"<{node.tag}> {attr} needs {count} numbers, got {len(vals)}", path, node.line)
     return vals
+
+
+def _short(raw: str) -> str:
+    """An attribute as an error quotes it: a skin's point list is megabytes, the message stays one short line."""
+    return raw if len(raw) <= 60 else raw[:57] + "..."
 
 
 def escape(s: str) -> str:

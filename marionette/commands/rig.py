@@ -19,20 +19,18 @@ def register(app: typer.Typer) -> None:
 
 
 def _tree_lines(skel) -> list[str]:
-    children = [[] for _ in skel.names]
-    for i in range(1, len(skel)):
-        children[skel.parents[i]].append(i)
+    last_child = {int(p): i for i, p in enumerate(skel.parents) if p >= 0}  # children come in index order
+    below = {}  # joint -> the prefix its children's lines start with
     out = []
-
-    def walk(i, prefix, last):
-        c = skel.centers[i]
+    for i, _, entering in skel.walk():
+        if not entering:
+            continue
+        p = int(skel.parents[i])
+        prefix, last = ("", True) if p < 0 else (below[p], last_child[p] == i)
         lead = "" if i == 0 else prefix + ("└─ " if last else "├─ ")
+        below[i] = "" if i == 0 else prefix + ("   " if last else "│  ")
+        c = skel.centers[i]
         out.append(f"{lead}{skel.names[i]:<{max(1, 34 - len(lead))}} ({c[0]:+.4f} {c[1]:+.4f} {c[2]:+.4f})")
-        kids = children[i]
-        for k, ch in enumerate(kids):
-            walk(ch, "" if i == 0 else prefix + ("   " if last else "│  "), k == len(kids) - 1)
-
-    walk(0, "", True)
     return out
 
 
@@ -48,7 +46,7 @@ def show(file: Optional[Path] = typer.Argument(None, help="A .bvh, .x3d or seed 
     if as_json:
         joints = [{"name": n, "parent": None if p < 0 else skel.names[p], "center": [round(float(x), 9) for x in c]}
                   for n, p, c in zip(skel.names, skel.parents, skel.centers)]
-        print(json.dumps({"joints": joints}))
+        print(json.dumps({"joints": joints}, allow_nan=False))
         return
     print("\n".join(_tree_lines(skel)))
     summary = skel.rest_pose_summary()
@@ -77,7 +75,7 @@ def fk(file: Path = typer.Argument(..., help="A .bvh motion file"),
     pos = _positions_at(clip, k)
     joints = {n: [round(float(x), 9) for x in p] for n, p in zip(clip.skeleton.names, pos)}
     if as_json:
-        print(json.dumps({"frame": k, "joints": joints}))
+        print(json.dumps({"frame": k, "joints": joints}, allow_nan=False))
     else:
         for n, p in joints.items():
             print(f"{n:<34} {p[0]:+12.6f} {p[1]:+12.6f} {p[2]:+12.6f}")

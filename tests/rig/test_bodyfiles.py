@@ -93,6 +93,18 @@ def test_hand_written_x3d_with_1x_names(tmp_path):
     ("weights.x3d", '<X3D><Scene>\n<HAnimHumanoid name="h">\n<HAnimJoint name="r" center="0 0 0"\n'
                     ' skinCoordIndex="0 1" skinCoordWeight="1"/>\n</HAnimHumanoid></Scene></X3D>', 3,
      "2 skinCoordIndex values but 1 skinCoordWeight"),
+    ("nan.xml", '<Humanoid>\n<Joint name="root" center="0 NaN 0">\n</Joint>\n</Humanoid>\n', 2,
+     "<Joint> center: nan is not a finite number"),
+    ("inf.xml", '<Humanoid>\n<Joint name="root" center="0 1 0" llimit="-inf 0 0">\n</Joint>\n</Humanoid>\n', 2,
+     "llimit: -inf is not a finite number"),
+    ("huge.xml", '<Humanoid>\n<Joint name="root" center="0 1e300 0">\n</Joint>\n</Humanoid>\n', 2, "too large"),
+    ("site.xml", '<Humanoid>\n<Joint name="root" center="0 1 0"><Segment name="s">\n'
+                 '<Site name="top" translation="0 INF 0"/></Segment></Joint>\n</Humanoid>\n', 3, "inf is not a finite"),
+    ("nan.x3d", '<X3D><Scene>\n<HAnimHumanoid name="h">\n<HAnimJoint name="r" center="nan 0 0"/>\n'
+                '</HAnimHumanoid></Scene></X3D>', 3, "<HAnimJoint> center: nan is not a finite number"),
+    ("skin.x3d", '<X3D><Scene>\n<HAnimHumanoid name="h">\n<HAnimJoint name="r" center="0 0 0"\n'
+                 ' skinCoordIndex="0" skinCoordWeight="nan"/>\n</HAnimHumanoid></Scene></X3D>', 3,
+     "skinCoordWeight: nan is not a finite"),
 ])
 def test_bad_body_files_name_file_line_and_problem(tmp_path, name, text, line, words):
     (tmp_path / name).write_text(text)
@@ -113,3 +125,45 @@ def test_seed_xml_reads_what_the_seed_describes(tmp_path):
     write_seed_xml(humanoid(1), tmp_path / "loa1.xml")
     text = (tmp_path / "loa1.xml").read_text()
     assert text.count("<Joint ") == 18 and '<Segment name="l_thigh">' in text
+
+
+def _nested(kind: str, depth: int) -> str:
+    """A seed XML or X3D skeleton whose joints hang one below the other, ``depth`` deep, one joint a line."""
+    tag = "Joint" if kind == "xml" else "HAnimJoint"
+    opening = "".join(f'<{tag} name="j{i}" center="0 {i} 0">\n' for i in range(depth)) + f"</{tag}>\n" * depth
+    if kind == "xml":
+        return f'<Humanoid name="deep">\n{opening}</Humanoid>\n'
+    return f'<X3D><Scene>\n<HAnimHumanoid name="deep">\n{opening}</HAnimHumanoid></Scene></X3D>\n'
+
+
+@pytest.mark.parametrize("kind", ["xml", "x3d"])
+def test_deep_hierarchies_round_trip_and_deeper_ones_are_refused(tmp_path, kind):
+    from rig.errors import MAX_DEPTH
+    from rig.xmlnodes import WRAPPER_DEPTH
+    first = 2 if kind == "xml" else 3  # the line of j0
+    (tmp_path / f"deep.{kind}").write_text(_nested(kind, MAX_DEPTH))
+    skel = read_skeleton(tmp_path / f"deep.{kind}")
+    assert len(skel) == MAX_DEPTH and skel.parents[-1] == MAX_DEPTH - 2
+    write_clip(read_clip(tmp_path / f"deep.{kind}"), tmp_path / f"again.{kind}")
+    _same_skeleton(skel, read_skeleton(tmp_path / f"again.{kind}"))
+    tag = "Joint" if kind == "xml" else "HAnimJoint"
+    (tmp_path / f"deeper.{kind}").write_text(_nested(kind, MAX_DEPTH + 1))
+    with pytest.raises(RigError, match=f"joint 'j{MAX_DEPTH}' is nested more than {MAX_DEPTH} levels") as e:
+        read_skeleton(tmp_path / f"deeper.{kind}")
+    assert e.value.line == first + MAX_DEPTH and str(e.value).startswith(str(tmp_path / f"deeper.{kind}"))
+    # far deeper: the XML reader stops at the element, before any tree is built
+    (tmp_path / f"deepest.{kind}").write_text(_nested(kind, 100_000))
+    with pytest.raises(RigError, match=f"<{tag}> is nested more than {MAX_DEPTH + WRAPPER_DEPTH} levels") as e:
+        read_skeleton(tmp_path / f"deepest.{kind}")
+
+
+@pytest.mark.parametrize("kind", ["xml", "x3d"])
+def test_xml_that_is_not_utf8_names_the_line_of_the_byte(tmp_path, kind):
+    text = _nested(kind, 2).replace('name="j1"', 'name="h\xfcfte"')
+    (tmp_path / f"latin.{kind}").write_bytes(text.encode("latin-1"))
+    with pytest.raises(RigError, match="not UTF-8 text: byte 0xfc") as e:
+        read_skeleton(tmp_path / f"latin.{kind}")
+    assert e.value.line == text.split("\n").index(next(l for l in text.split("\n") if "\xfc" in l)) + 1
+    # declared as Latin-1 it is a fine file
+    (tmp_path / f"declared.{kind}").write_bytes(b'<?xml version="1.0" encoding="ISO-8859-1"?>\n' + text.encode("latin-1"))
+    assert "h\xfcfte" in read_skeleton(tmp_path / f"declared.{kind}").names
