@@ -1,4 +1,5 @@
-"""glTF 2.0 skinned characters (.glb / .gltf) in and out, through pygltflib.
+"""glTF 2.0 skinned characters (.glb / .gltf) in and out: read by our own checked reader (rig.gltf_data), written
+through pygltflib.
 
 Reading takes the first node that has both a mesh and a skin: triangle primitives (POSITION, JOINTS_0, WEIGHTS_0,
 indices), the skin's joints and inverse bind matrices, and the node hierarchy. The character is placed as the
@@ -11,168 +12,165 @@ glTF shares the H-Anim frame: +Y up, +Z forward, metres.
 """
 from __future__ import annotations
 
-import base64
 import os
-import warnings
 from pathlib import Path
 
 import numpy as np
 
+from . import gltf_data as gd
 from . import namemaps
-from .errors import RigError
+from .errors import MAX_VALUE, RigError, check_depth, check_numbers
 from .rotation import quat_to_matrix
 from .skeleton import Skeleton
 from .skin import Skin
 
-_DTYPE = {5120: np.int8, 5121: np.uint8, 5122: np.int16, 5123: np.uint16, 5125: np.uint32, 5126: np.float32}
-_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT4": 16}
-_NORM = {5121: 255.0, 5123: 65535.0, 5120: 127.0, 5122: 32767.0}
+_FLOAT, _UBYTE, _USHORT, _UINT = 5126, 5121, 5123, 5125
 
 
-def _load(path: Path):
-    import pygltflib
-    if not path.exists():
-        raise RigError("no such glTF file", path)
-    try:
-        with warnings.catch_warnings():  # pygltflib warns before failing on a bad header; the error says it
-            warnings.simplefilter("ignore")
-            g = pygltflib.GLTF2().load(str(path))
-    except Exception as e:  # pygltflib raises whatever its JSON/struct parsing raises
-        raise RigError(f"not a readable glTF 2.0 file ({type(e).__name__}: {e})", path) from None
-    if g is None:
-        raise RigError("not a readable glTF 2.0 file", path)
-    return g
+def _nodes(doc: dict, path: Path) -> tuple[list[dict], np.ndarray, list[np.ndarray]]:
+    """The nodes, each node's parent (-1 for roots) and the nodes level by level from the roots (parents first).
+
+    A child named twice, a node that is its own ancestor and a hierarchy deeper than MAX_DEPTH are refused."""
+    nodes = gd.items(doc, "nodes", path)
+    parent = np.full(len(nodes), -1)
+    for i, node in enumerate(nodes):
+        kids = node.get("children", [])
+        if not isinstance(kids, list):
+            raise RigError(f"node {i} children must be an array, got {gd.show(kids)}", path)
+        for k in range(len(kids)):
+            c = gd.index_of(kids[k], f"node {i} children[{k}]", nodes, "node", path)
+            if parent[c] >= 0 or c == i:
+                raise RigError(f"node {c} is a child of node {parent[c] if c != i else i} and of node {i}; "
+                               "glTF nodes form trees", path)
+            parent[c] = i
+    levels, frontier, seen = [], np.flatnonzero(parent < 0), 0
+    while len(frontier):
+        levels.append(frontier)
+        seen += len(frontier)
+        check_depth(len(levels), f"node {int(frontier[0])}", path)
+        frontier = np.flatnonzero(np.isin(parent, frontier))
+    if seen < len(nodes):  # every node of a cycle has a parent, so none of them is reached from a root
+        reached = np.zeros(len(nodes), bool)
+        reached[np.concatenate(levels) if levels else []] = True
+        raise RigError(f"node {int(np.flatnonzero(~reached)[0])} is its own ancestor (the node hierarchy has a "
+                       "cycle)", path)
+    return nodes, parent, levels
 
 
-def _buffer_bytes(g, path: Path, i: int) -> bytes:
-    buf = g.buffers[i]
-    if buf.uri is None:
-        blob = g.binary_blob()
-        if blob is None:
-            raise RigError(f"buffer {i} has no data", path)
-        return blob
-    if buf.uri.startswith("data:"):
-        return base64.b64decode(buf.uri.split(",", 1)[1])
-    f = path.parent / buf.uri
-    if not f.exists():
-        raise RigError(f"buffer {i} refers to missing file {buf.uri}", path)
-    return f.read_bytes()
-
-
-def _accessor(g, path: Path, index: int, cache: dict) -> np.ndarray:
-    """An accessor as a float or int array shaped (count, width); normalised integers become floats."""
-    if index >= len(g.accessors):
-        raise RigError(f"accessor {index} does not exist", path)
-    a = g.accessors[index]
-    if getattr(a, "sparse", None) is not None:
-        raise RigError(f"accessor {index} is sparse; re-export without sparse accessors", path)
-    if a.bufferView is None:
-        return np.zeros((a.count, _WIDTH[a.type]))
-    bv = g.bufferViews[a.bufferView]
-    if bv.buffer not in cache:
-        cache[bv.buffer] = _buffer_bytes(g, path, bv.buffer)
-    data = cache[bv.buffer]
-    dt = np.dtype(_DTYPE[a.componentType]).newbyteorder("<")
-    width = _WIDTH[a.type]
-    start = (bv.byteOffset or 0) + (a.byteOffset or 0)
-    stride = bv.byteStride or dt.itemsize * width
-    need = start + stride * (a.count - 1) + dt.itemsize * width if a.count else start
-    if need > len(data):
-        raise RigError(f"accessor {index} reads past the end of its buffer", path)
-    raw = np.lib.stride_tricks.as_strided(np.frombuffer(data, np.uint8, offset=start),
-                                          shape=(a.count, dt.itemsize * width), strides=(stride, 1))
-    out = np.ascontiguousarray(raw).view(dt).reshape(a.count, width)
-    if a.normalized and a.componentType in _NORM:
-        out = out.astype(float) / _NORM[a.componentType]
+def _locals(nodes: list[dict], path: Path) -> np.ndarray:
+    """(N, 4, 4) local transforms: a node's matrix (column-major in the file), or its T * R * S."""
+    out = np.broadcast_to(np.eye(4), (len(nodes), 4, 4)).copy()
+    for i, node in enumerate(nodes):
+        what = f"node {i}"
+        m = gd.numbers(node, "matrix", 16, what, path)
+        if m is not None:
+            out[i] = m.reshape(4, 4).T
+            continue
+        r = gd.numbers(node, "rotation", 4, what, path)
+        if r is not None:
+            norm = np.linalg.norm(r)
+            if not norm > 1e-6:
+                raise RigError(f"{what} rotation {r.tolist()} is not a unit quaternion", path)
+            x, y, z, w = r / norm
+            out[i, :3, :3] = quat_to_matrix(np.array([w, x, y, z]))
+        sc = gd.numbers(node, "scale", 3, what, path)
+        if sc is not None:
+            out[i, :3, :3] = out[i, :3, :3] * sc[None, :]
+        t = gd.numbers(node, "translation", 3, what, path)
+        if t is not None:
+            out[i, :3, 3] = t
     return out
 
 
-def _local(node) -> np.ndarray:
-    if node.matrix is not None and len(node.matrix) == 16:
-        return np.asarray(node.matrix, float).reshape(4, 4).T  # column-major in the file
-    m = np.eye(4)
-    if node.rotation is not None:
-        x, y, z, w = node.rotation
-        m[:3, :3] = quat_to_matrix(np.array([w, x, y, z]))
-    if node.scale is not None:
-        m[:3, :3] = m[:3, :3] * np.asarray(node.scale, float)[None, :]
-    if node.translation is not None:
-        m[:3, 3] = node.translation
-    return m
-
-
-def _globals(g) -> tuple[np.ndarray, np.ndarray]:
-    """Global 4x4 of every node and each node's parent (-1 for roots)."""
-    n = len(g.nodes)
-    parent = np.full(n, -1)
-    for i, node in enumerate(g.nodes):
-        for c in node.children or []:
-            parent[c] = i
-    glob = np.zeros((n, 4, 4))
-    done = np.zeros(n, bool)
-
-    def visit(i):
-        if done[i]:
-            return glob[i]
-        glob[i] = _local(g.nodes[i]) if parent[i] < 0 else visit(parent[i]) @ _local(g.nodes[i])
-        done[i] = True
-        return glob[i]
-
-    for i in range(n):
-        visit(i)
-    return glob, parent
+def _globals(doc: dict, path: Path) -> tuple[list[dict], np.ndarray, np.ndarray]:
+    """The nodes, the global 4x4 of every node and each node's parent (-1 for roots)."""
+    nodes, parent, levels = _nodes(doc, path)
+    local = _locals(nodes, path)
+    glob = local.copy()
+    for level in levels[1:]:  # one batched product per level of the tree
+        glob[level] = glob[parent[level]] @ local[level]
+    with np.errstate(over="ignore", invalid="ignore"):
+        bad = ~(np.isfinite(glob) & (np.abs(glob) <= MAX_VALUE)).all(axis=(1, 2))
+    if bad.any():
+        raise RigError(f"node {int(np.argmax(bad))}: its transform composed from the root is too large", path)
+    return nodes, glob, parent
 
 
 def read_gltf(path: str | os.PathLike, name_map: dict[str, str] | None = None) -> Skin:
     """A skinned character from a .glb/.gltf file as a :class:`Skin` bound to an H-Anim-named skeleton."""
     path = Path(path)
-    g = _load(path)
-    host = next((i for i, nd in enumerate(g.nodes) if nd.mesh is not None and nd.skin is not None), None)
+    doc, blob = gd.load(path)
+    data = gd.Data(doc, blob, path)
+    nodes, glob, parent = _globals(doc, path)
+    meshes, skins = gd.items(doc, "meshes", path), gd.items(doc, "skins", path)
+    host = next((i for i, nd in enumerate(nodes) if nd.get("mesh") is not None and nd.get("skin") is not None), None)
     if host is None:
         raise RigError("no skinned mesh in this glTF file (a node with both a mesh and a skin)", path)
-    cache: dict = {}
-    gskin = g.skins[g.nodes[host].skin]
-    if not gskin.joints:
-        raise RigError("the glTF skin has no joints", path)
+    mesh = meshes[gd.reference(nodes[host], "mesh", f"node {host}", meshes, "mesh", path)]
+    gskin = skins[gd.reference(nodes[host], "skin", f"node {host}", skins, "skin", path)]
+    sname = f"skin {nodes[host]['skin']}"
+    jlist = gskin.get("joints")
+    if not isinstance(jlist, list) or not jlist:
+        raise RigError(f"{sname} has no joints", path)
+    joints = [gd.index_of(j, f"{sname} joints[{k}]", nodes, "node", path) for k, j in enumerate(jlist)]
+    if len(set(joints)) != len(joints):
+        raise RigError(f"{sname} lists a joint node twice", path)
+    nj = len(joints)
     verts, faces, jnts, wgts = [], [], [], []
     base = 0
-    for prim in g.meshes[g.nodes[host].mesh].primitives:
-        if prim.mode not in (None, 4):
-            continue
-        att = prim.attributes
-        if att.POSITION is None or att.JOINTS_0 is None or att.WEIGHTS_0 is None:
-            raise RigError("a mesh primitive lacks POSITION, JOINTS_0 or WEIGHTS_0", path)
-        p = _accessor(g, path, att.POSITION, cache).astype(float)
-        idx = (_accessor(g, path, prim.indices, cache).reshape(-1).astype(np.int64) if prim.indices is not None
-               else np.arange(len(p)))
+    prims = mesh.get("primitives")
+    if not isinstance(prims, list):
+        raise RigError(f"mesh {nodes[host]['mesh']} has no primitives array", path)
+    for k, prim in enumerate(prims):
+        what = f"mesh {nodes[host]['mesh']} primitive {k}"
+        prim = gd.obj(prim, what, path)
+        if prim.get("mode", 4) != 4:
+            continue  # points and lines have no surface to skin
+        att = gd.obj(prim.get("attributes"), f"{what} attributes", path)
+        if any(att.get(key) is None for key in ("POSITION", "JOINTS_0", "WEIGHTS_0")):
+            raise RigError(f"{what} lacks POSITION, JOINTS_0 or WEIGHTS_0", path)
+        p = data.accessor(att["POSITION"], f"{what} POSITION", ("VEC3",), (_FLOAT,))
+        n = len(p)
+        jn = data.accessor(att["JOINTS_0"], f"{what} JOINTS_0", ("VEC4",), (_UBYTE, _USHORT), count=n)
+        w = data.accessor(att["WEIGHTS_0"], f"{what} WEIGHTS_0", ("VEC4",), (_FLOAT, _UBYTE, _USHORT), count=n)
+        if prim.get("indices") is not None:
+            idx = data.accessor(prim["indices"], f"{what} indices", ("SCALAR",), (_UBYTE, _USHORT, _UINT))
+            idx = idx.reshape(-1)
+            if idx.max() >= n:
+                raise RigError(f"{what} indices name vertex {int(idx.max())}, but POSITION has {n}", path)
+        else:
+            idx = np.arange(n)
         if len(idx) % 3:
-            raise RigError("triangle indices are not a multiple of 3", path)
-        verts.append(p)
+            raise RigError(f"{what} has {len(idx)} triangle indices, not a multiple of 3", path)
+        if jn.max() >= nj:
+            raise RigError(f"{what} JOINTS_0 names joint {int(jn.max())}, but {sname} has {nj}", path)
+        if w.min() < 0:
+            raise RigError(f"{what} WEIGHTS_0 has a negative weight {float(w.min()):g}", path)
+        verts.append(p.astype(float))
         faces.append(idx.reshape(-1, 3) + base)
-        jnts.append(_accessor(g, path, att.JOINTS_0, cache).astype(np.int64))
-        wgts.append(_accessor(g, path, att.WEIGHTS_0, cache).astype(float))
-        base += len(p)
+        jnts.append(jn)
+        wgts.append(w.astype(float))
+        base += n
     if not verts:
         raise RigError("the skinned mesh has no triangle primitive", path)
     v, f, jn, w = (np.concatenate(x) for x in (verts, faces, jnts, wgts))
-    nj = len(gskin.joints)
-    if jn.max(initial=0) >= nj:
-        raise RigError(f"JOINTS_0 names joint {int(jn.max())} but the skin has {nj}", path)
-    glob, parent = _globals(g)
-    if gskin.inverseBindMatrices is not None:
-        ibm = _accessor(g, path, gskin.inverseBindMatrices, cache).astype(float).reshape(nj, 4, 4).transpose(0, 2, 1)
+    if gskin.get("inverseBindMatrices") is not None:
+        ibm = data.accessor(gskin["inverseBindMatrices"], f"{sname} inverseBindMatrices", ("MAT4",), (_FLOAT,),
+                            count=nj).reshape(nj, 4, 4).transpose(0, 2, 1)
     else:
         ibm = np.broadcast_to(np.eye(4), (nj, 4, 4))
     # the character as the file poses it
     s = w.sum(axis=1, keepdims=True)
     w = np.divide(w, s, out=np.zeros_like(w), where=s > 0)
-    mats = glob[np.asarray(gskin.joints)] @ ibm
+    mats = glob[np.asarray(joints)] @ ibm
     v = np.einsum("vk,vkab,vb->va", w, mats[jn][..., :3, :3], v) + np.einsum("vk,vka->va", w, mats[jn][..., :3, 3])
-    skel, order = _skeleton(g, gskin.joints, glob, parent, path, name_map)
+    check_numbers(v, f"{sname}: the posed vertices (joint transforms times inverse bind matrices)", path)
+    names = [nodes[n].get("name") for n in joints]
+    skel, order = _skeleton(names, joints, glob, parent, path, name_map)
     return Skin(v, f, order[jn], w, skeleton=skel, name=f"gltf:{path.name}", meta={"source": str(path)})
 
 
-def _skeleton(g, joints, glob, parent, path, name_map):
+def _skeleton(node_names, joints, glob, parent, path, name_map):
     """An H-Anim-named skeleton of the skin's joints, parents first; and for each glTF joint slot its index."""
     joints = list(joints)
     jset = {n: k for k, n in enumerate(joints)}
@@ -183,7 +181,7 @@ def _skeleton(g, joints, glob, parent, path, name_map):
             p = parent[p]
         jparent.append(jset.get(p, -1))
     roots = [k for k, p in enumerate(jparent) if p < 0]
-    raw = [g.nodes[n].name or f"joint_{k}" for k, n in enumerate(joints)]
+    raw = [n if isinstance(n, str) and n else f"joint_{k}" for k, n in enumerate(node_names)]
     mapping = dict(name_map) if name_map else namemaps.detect(raw)[1]
     names = [mapping.get(n, n) for n in raw]
     if len(set(names)) != len(names):
