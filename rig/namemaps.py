@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import tomllib
 from pathlib import Path
 
@@ -90,15 +91,37 @@ def load_map(path: str | os.PathLike) -> dict[str, str]:
     """A user's name map from JSON or TOML: a flat table of file joint name -> H-Anim name."""
     path = Path(path)
     text = read_file(path, "name-map file")
+    kind = "JSON" if path.suffix.lower() == ".json" else "TOML"
     try:
-        data = json.loads(text) if path.suffix.lower() == ".json" else tomllib.loads(text)
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as e:
-        line = getattr(e, "lineno", None)
-        raise RigError(f"name map is not valid {path.suffix.lstrip('.').upper() or 'TOML'}: {e}", path, line) from None
+        data = json.loads(text, parse_constant=_no_constant) if kind == "JSON" else tomllib.loads(text)
+    except json.JSONDecodeError as e:
+        raise RigError(f"name map is not valid JSON: {e.msg} (column {e.colno})", path, e.lineno) from None
+    except tomllib.TOMLDecodeError as e:
+        at = re.search(r"\(at line (\d+), column \d+\)$", str(e))
+        raise RigError(f"name map is not valid TOML: {e}", path, int(at.group(1)) if at else None) from None
+    except ValueError as e:  # JSON's NaN / Infinity
+        raise RigError(f"name map is not valid JSON: {e}", path) from None
+    except RecursionError:
+        raise RigError(f"name map is not valid {kind}: nested too deeply (a map is one flat table)", path) from None
+    if not isinstance(data, dict):
+        raise RigError(f"name map must be a table of joint names, not a {type(data).__name__}", path, 1)
     bad = [k for k, v in data.items() if not isinstance(v, str)]
     if bad:
-        raise RigError(f"name map entry {bad[0]!r} must map to a joint name string", path)
-    unknown = [v for v in data.values() if hanim.canonical(v) not in _HANIM]
+        raise RigError(f"name map entry {bad[0]!r} must map to a joint name string", path, _line_of(text, bad[0]))
+    unknown = [(k, v) for k, v in data.items() if hanim.canonical(v) not in _HANIM]
     if unknown:
-        raise RigError(f"name map target {unknown[0]!r} is not an H-Anim joint name", path)
+        k, v = unknown[0]
+        raise RigError(f"name map target {v!r} is not an H-Anim joint name", path, _line_of(text, k))
     return dict(data)
+
+
+def _no_constant(name):
+    raise ValueError(f"{name} is not a joint name")
+
+
+def _line_of(text: str, key: str) -> int | None:
+    """The first line that holds ``key`` (bare or quoted): where the entry an error is about is written."""
+    for n, line in enumerate(text.splitlines(), 1):
+        if key in line:
+            return n
+    return None

@@ -220,3 +220,23 @@ def test_a_name_bvh_cannot_hold_is_refused_when_writing():
     s.names[0] = "humanoid root"
     with pytest.raises(RigError, match="cannot be written to BVH"):
         format_bvh(Clip.rest(s))
+
+
+@pytest.mark.parametrize("name, raw, line, words", [
+    ("m.toml", b'a = "l_hip"\nb = "l_thigh_bone"\n', 2, "target 'l_thigh_bone' is not an H-Anim joint name"),
+    ("m.toml", b'a = "l_hip"\nb = 3\n', 2, "entry 'b' must map to a joint name string"),
+    ("m.toml", b'a = "l_hip"\nb = \n', 2, "not valid TOML"),
+    ("m.toml", b'a = "l_hip"\nb = "h\xfcfte"\n', 2, "not UTF-8 text: byte 0xfc at column 7"),
+    ("m.toml", b"a = " + b"[" * 50_000 + b"]" * 50_000, None, "nested too deeply|not valid TOML"),
+    ("m.json", b'{"a": "l_hip",\n "b": NaN}', None, "NaN is not a joint name"),
+    ("m.json", b'["l_hip"]', 1, "must be a table of joint names, not a list"),
+    ("m.json", b'{"a": "l_hip",\n "b": }', 2, "not valid JSON"),
+    ("m.json", b"[" * 100_000 + b"]" * 100_000, None, "nested too deeply"),
+])
+def test_bad_name_maps_name_the_file_line_and_problem(tmp_path, name, raw, line, words):
+    (tmp_path / name).write_bytes(raw)
+    with pytest.raises(RigError, match=words) as e:
+        namemaps.load_map(tmp_path / name)
+    assert e.value.file.endswith(name) and "\n" not in str(e.value)
+    if line is not None:
+        assert e.value.line == line, str(e.value)
