@@ -10,6 +10,9 @@ from .overlay import muscle_layers, skeleton_layers, trajectory_layers, tracked_
 from .renderer import FrameState
 
 LAYERS = ("skin", "skeleton", "trajectories", "muscles")
+#: farthest a shown body may reach from the origin, metres. The GPU skins in single precision, whose steps are
+#: about a millimetre at 10 km: past that the skin falls apart or vanishes and the picture would be a lie.
+MAX_REACH = 1e4
 #: camera azimuths (rad about +Y from +Z, the humanoid's front) by name
 VIEWS = {"three-quarter": np.radians(30), "front": 0.0, "side": np.radians(90), "back": np.pi}
 
@@ -131,12 +134,20 @@ class LiveScene(Scene):
 def display_clip(clip):
     """The clip as the preview shows it: H-Anim joint names (via rig.namemaps, so a CMU or Mixamo BVH gets the
     default body), metres (a body far outside 0.3-3 m tall is rescaled to 1.75 m) and feet on the floor y = 0.
-    Returns (clip, notes): notes are one-line remarks for the user about what was changed."""
+    Returns (clip, notes): notes are one-line remarks for the user about what was changed. A clip that cannot be
+    drawn (no frames, a body with no size, positions that are not finite or beyond :data:`MAX_REACH`) is a
+    ViewerError, so no blank picture is ever written."""
     from rig import Clip, Skeleton
     from rig import namemaps
 
     notes = []
     skel = clip.skeleton
+    if clip.frames == 0:
+        raise ViewerError("the clip has no frames; nothing to draw")
+    rest = np.vstack([skel.centers, skel.site_positions()])
+    extent = float(np.ptp(rest, axis=0).max())
+    if not extent > 0:
+        raise ViewerError("every joint and site of the body is at one point; nothing to draw")
     kind, mapping = namemaps.detect(skel.names)
     names = [mapping.get(n, n) for n in skel.names]
     if len(set(names)) != len(names):  # a map folding two joints onto one name: keep the file's names
@@ -144,14 +155,18 @@ def display_clip(clip):
     elif names != list(skel.names):
         notes.append(f"joint names mapped onto H-Anim with the {kind} map ({len(mapping)} joints)")
     k = 1.0
-    if not 0.3 < skel.height < 3.0:
-        k = 1.75 / skel.height
-        notes.append(f"body is {skel.height:.3g} units tall; shown scaled by {k:.4g} to 1.75 m")
+    size = skel.height or extent  # a body lying flat has no height but can still be shown
+    if not 0.3 < size < 3.0:
+        k = 1.75 / size
+        notes.append(f"body is {size:.3g} units {'tall' if skel.height else 'long'}; shown scaled by {k:.4g} "
+                     "to 1.75 m")
     new = Skeleton(names, skel.parents.copy(), skel.centers * k, skel.lower.copy(), skel.upper.copy(),
                    list(skel.segments), [type(s)(s.name, s.joint, s.offset * k) for s in skel.sites], skel.name)
     out = Clip(new, clip.rotations, clip.root_position * k, clip.rate,
                None if clip.offsets is None else clip.offsets * k, dict(clip.meta))
     pts = np.concatenate([out.positions(), out.site_positions()], axis=1)
+    if not np.isfinite(pts).all():
+        raise ViewerError("the clip's joint positions are not all finite; nothing to draw")
     low = float(np.min(pts[..., 1]))
     if abs(low) > 0.05 * 1.75:
         shift = np.array([0.0, -low, 0.0])
@@ -159,4 +174,10 @@ def display_clip(clip):
         if out.offsets is not None:
             out.offsets[:, 0] += shift
         notes.append(f"{'lifted' if low < 0 else 'lowered'} by {abs(low):.3f} m to stand on the floor")
+        pts = pts + shift
+    reach = float(np.abs(pts).max())
+    if reach > MAX_REACH:
+        frame = int(np.argmax(np.abs(pts).reshape(len(pts), -1).max(axis=1)))
+        raise ViewerError(f"the body reaches {reach:.3g} m from the origin at frame {frame}; the preview draws in "
+                          f"single precision and cannot show it past {MAX_REACH:g} m")
     return out, notes

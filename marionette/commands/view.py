@@ -90,7 +90,10 @@ def load_skin(spec: str, skeleton, muscles: bool = True):
 def load_clip(path: str):
     from rig.formats import read_clip
     from viewer.scene import display_clip
-    clip, notes = display_clip(read_clip(path))
+    try:
+        clip, notes = display_clip(read_clip(path))
+    except ViewerError as e:  # the clip cannot be drawn: say which file
+        raise ViewerError(f"{path}: {e}") from None
     for n in notes:
         typer.echo(f"note: {n}", err=True)
     return clip
