@@ -59,6 +59,8 @@ def parse_xml(path: str | os.PathLike) -> Node:
         parser.Parse(data, True)
     except xml.parsers.expat.ExpatError as e:
         raise RigError(f"malformed XML: {xml.parsers.expat.ErrorString(e.code)}", path, e.lineno) from None
+    except LookupError as e:  # expat asks Python for a declared encoding it does not know itself
+        raise RigError(f"the XML declaration names an encoding there is no decoder for ({e})", path, 1) from None
     if not root:
         raise RigError("no XML element found", path, 1)
     return root[0]
