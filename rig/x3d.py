@@ -53,12 +53,12 @@ def read_x3d_with_skin(path: str | os.PathLike) -> tuple[Skeleton, Skin | None]:
         lo.append(_limit(node, "llimit", -np.pi, path))
         hi.append(_limit(node, "ulimit", np.pi, path))
         segs.append("")
-        idx = floats(node, "skinCoordIndex", None, path, [])
+        n_idx = len(floats(node, "skinCoordIndex", None, path, []))
         w = floats(node, "skinCoordWeight", None, path, [])
-        if len(idx) != len(w):
-            raise RigError(f"joint {name!r}: {len(idx)} skinCoordIndex values but {len(w)} skinCoordWeight values",
+        if n_idx != len(w):
+            raise RigError(f"joint {name!r}: {n_idx} skinCoordIndex values but {len(w)} skinCoordWeight values",
                            path, node.line)
-        weights.append((me, idx, w, node.line))
+        weights.append((me, node, w))
         kids = []
         for ch in node.children:
             if ch.tag == "HAnimJoint" and "USE" not in ch.attrib:
@@ -109,23 +109,35 @@ def _read_skin(hum: Node, weights, path) -> Skin | None:
     for shape in (c for c in hum.children if c.attrib.get("containerField") == "skin"):
         for ifs in shape.iter("IndexedFaceSet"):
             poly = []
-            for v in floats(ifs, "coordIndex", None, path, []) + [-1]:
+            for v in _indices(ifs, "coordIndex", path, lowest=-1) + [-1]:
                 if v < 0:
                     faces += [(poly[0], poly[k], poly[k + 1]) for k in range(1, len(poly) - 1)]
                     poly = []
                 else:
-                    poly.append(int(v))
+                    poly.append(v)
     influences = [dict() for _ in range(len(verts))]
-    for joint, idx, w, line in weights:
+    for joint, node, w in weights:
+        idx = _indices(node, "skinCoordIndex", path)
+        if w and min(w) < 0:
+            raise RigError(f"joint {node.attrib.get('name')!r}: skinCoordWeight {min(w):g} is negative", path,
+                           node.line)
         for i, wt in zip(idx, w):
-            i = int(i)
             if not 0 <= i < len(verts):
-                raise RigError(f"skinCoordIndex {i} is outside the {len(verts)} skin points", path, line)
+                raise RigError(f"skinCoordIndex {i} is outside the {len(verts)} skin points", path, node.line)
             influences[i][joint] = influences[i].get(joint, 0.0) + wt
     faces = np.array(faces, np.int64).reshape(-1, 3)
     if len(faces) and faces.max() >= len(verts):
         raise RigError("the skin's coordIndex refers past the skinCoord points", path, coord.line)
     return Skin.from_influences(verts, faces, influences)
+
+
+def _indices(node: Node, attr: str, path, lowest: int = 0) -> list[int]:
+    """A list of whole-number indices (not below ``lowest``; X3D's coordIndex uses -1 to end a polygon)."""
+    vals = floats(node, attr, None, path, [])
+    bad = next((v for v in vals if v != int(v) or v < lowest), None)
+    if bad is not None:
+        raise RigError(f"<{node.tag}> {attr} holds {bad:g}, which is not an index", path, node.line)
+    return [int(v) for v in vals]
 
 
 def write_x3d(skel: Skeleton, path: str | os.PathLike, skin: Skin | None = None) -> None:

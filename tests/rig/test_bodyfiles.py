@@ -167,3 +167,22 @@ def test_xml_that_is_not_utf8_names_the_line_of_the_byte(tmp_path, kind):
     # declared as Latin-1 it is a fine file
     (tmp_path / f"declared.{kind}").write_bytes(b'<?xml version="1.0" encoding="ISO-8859-1"?>\n' + text.encode("latin-1"))
     assert "h\xfcfte" in read_skeleton(tmp_path / f"declared.{kind}").names
+
+
+@pytest.mark.parametrize("joint_attrs, faces, words", [
+    ('skinCoordIndex="0 1.5" skinCoordWeight="1 1"', "0 1 2 -1", "skinCoordIndex holds 1.5, which is not an index"),
+    ('skinCoordIndex="0 1" skinCoordWeight="1 -0.5"', "0 1 2 -1", "skinCoordWeight -0.5 is negative"),
+    ('skinCoordIndex="0 7" skinCoordWeight="1 1"', "0 1 2 -1", "skinCoordIndex 7 is outside the 3 skin points"),
+    ('skinCoordIndex="0" skinCoordWeight="1"', "0 1 -2 -1", "coordIndex holds -2, which is not an index"),
+    ('skinCoordIndex="0" skinCoordWeight="1"', "0 1 2.5 -1", "coordIndex holds 2.5, which is not an index"),
+])
+def test_x3d_skin_indices_and_weights_are_checked(tmp_path, joint_attrs, faces, words):
+    text = ('<X3D><Scene>\n<HAnimHumanoid name="h">\n'
+            f'<HAnimJoint name="r" center="0 0 0" {joint_attrs}/>\n'
+            '<Coordinate containerField="skinCoord" point="0 0 0 1 0 0 0 1 0"/>\n'
+            f'<Shape containerField="skin"><IndexedFaceSet coordIndex="{faces}"/></Shape>\n'
+            '</HAnimHumanoid></Scene></X3D>\n')
+    (tmp_path / "s.x3d").write_text(text)
+    with pytest.raises(RigError, match=words) as e:
+        read_x3d_with_skin(tmp_path / "s.x3d")
+    assert e.value.line in (3, 5) and "\n" not in str(e.value)
