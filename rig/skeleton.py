@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import hanim
-from .errors import RigError
+from .errors import MAX_VALUE, RigError
 
 
 @dataclass
@@ -156,8 +156,10 @@ class Skeleton:
 
     def scaled(self, height: float) -> "Skeleton":
         """The same skeleton uniformly scaled so that :attr:`height` is ``height`` (metres)."""
-        if not height > 0:
-            raise RigError(f"body height must be positive, got {height}")
+        if not 0 < height <= MAX_VALUE:
+            raise RigError(f"body height must be a positive finite number, got {height}")
+        if not self.height > 0:
+            raise RigError(f"skeleton {self.name!r} has no height to scale (all its joints and sites are level)")
         k = height / self.height
         return Skeleton(list(self.names), self.parents.copy(), self.centers * k, self.lower.copy(), self.upper.copy(),
                         list(self.segments), [Site(s.name, s.joint, s.offset * k) for s in self.sites], self.name)

@@ -86,5 +86,13 @@ def _short(raw: str) -> str:
     return raw if len(raw) <= 60 else raw[:57] + "..."
 
 
+#: what XML 1.0 cannot hold even escaped: C0 controls other than tab/newline/CR, lone surrogates, U+FFFE/U+FFFF
+_NOT_XML = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
 def escape(s: str) -> str:
+    """``s`` for an attribute value; a RigError when XML cannot hold it (the file written would not read back)."""
+    bad = _NOT_XML.search(s)
+    if bad:
+        raise RigError(f"name {s!r} holds {bad.group()!r}, which an XML file cannot store")
     return s.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;").replace('"', "&quot;")

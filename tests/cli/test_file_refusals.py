@@ -84,3 +84,13 @@ def test_render_refuses_a_clip_it_cannot_draw(cli, tmp_path, rows, body, words):
     r = cli("render", _bvh(tmp_path, rows, body), "--out", out)
     _one_line_refusal(r, words)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("height, words", [
+    ("1.7", "has no height to scale"),
+    ("inf", "body height must be a positive finite number, got inf"),
+    ("nan", "body height must be a positive finite number, got nan"),
+])
+def test_rig_show_height_of_a_flat_body_or_a_non_finite_height(cli, tmp_path, height, words):
+    p = _bvh(tmp_path, ["0 0 0"], "End Site\n{\nOFFSET 1 0 0\n}\n}\n")
+    _one_line_refusal(cli("rig", "show", p, "--height", height), words)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from rig import RigError, humanoid
+from rig import Clip, RigError, humanoid
 from rig.formats import read_clip, read_skeleton, write_clip
 from rig.seedxml import write_seed_xml
 from rig.skin import Skin
@@ -186,3 +186,12 @@ def test_x3d_skin_indices_and_weights_are_checked(tmp_path, joint_attrs, faces, 
     with pytest.raises(RigError, match=words) as e:
         read_x3d_with_skin(tmp_path / "s.x3d")
     assert e.value.line in (3, 5) and "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("ext", ["x3d", "xml"])
+def test_a_name_xml_cannot_hold_is_refused_when_writing_not_after(tmp_path, ext):
+    s = humanoid(0)
+    s.names[0] = "root\x01"
+    with pytest.raises(RigError, match=r"name 'root\\x01' holds '\\x01', which an XML file cannot store"):
+        write_clip(Clip.rest(s), tmp_path / f"bad.{ext}")
+    assert not (tmp_path / f"bad.{ext}").exists()
