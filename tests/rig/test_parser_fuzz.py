@@ -128,7 +128,19 @@ def test_random_bytes_only_ever_raise_rig_error(scratch, kind, data):
 @FUZZ
 @given(st.data())
 def test_damaged_valid_files_only_ever_raise_rig_error(scratch, valid, kind, data):
-    _only_rig_error(scratch / f"damaged.{kind}", data.draw(damaged(valid[kind])))
+    got = _only_rig_error(scratch / f"damaged.{kind}", data.draw(damaged(valid[kind])))
+    ext = kind.rsplit(".", 1)[1]
+    if got is None or ext not in ("bvh", "x3d", "xml"):
+        return
+    # what a reader accepts, however odd, its writer writes back (or refuses in one line) and reads the same
+    first = read_clip(scratch / f"damaged.{kind}")
+    try:
+        write_clip(first, scratch / f"rewritten.{ext}")
+    except RigError as e:
+        assert "\n" not in str(e)
+        return
+    second = read_clip(scratch / f"rewritten.{ext}")
+    _same(first if ext == "bvh" else first.skeleton, second if ext == "bvh" else second.skeleton)
 
 
 def _json_paths(doc, at=()):
