@@ -26,6 +26,13 @@ class Scene:
             raise ViewerError(f"unknown layer(s) {', '.join(sorted(unknown))}; choose from {', '.join(LAYERS)}")
         if skin.skeleton is None:
             raise ViewerError(f"skin {skin.name!r} is not bound to a skeleton")
+        where = f"{skin.meta['source']}: " if skin.meta.get("source") else ""
+        if not len(skin.vertices):
+            raise ViewerError(f"{where}skin {skin.name!r} has no vertices; nothing to draw")
+        reach = float(np.abs(skin.vertices).max())
+        if not reach <= MAX_REACH:  # the same single-precision bound as the clip's (display_clip)
+            raise ViewerError(f"{where}skin {skin.name!r} reaches {reach:.3g} m from the origin; the preview cannot "
+                              f"show it past {MAX_REACH:g} m")
         self.skin, self.skeleton, self.layers = skin, skeleton, tuple(layers)
         self.bind_world = np.linalg.inv(skin.inverse_bind)
         self.tracked = tracked_joints(skin.skeleton)

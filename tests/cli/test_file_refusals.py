@@ -22,7 +22,7 @@ def _strict(text):
 
 def _one_line_refusal(r, words):
     assert r.code == 2, r.out + r.err
-    lines = r.err.strip().splitlines()
+    lines = [l for l in r.err.strip().splitlines() if not l.startswith("note: ")]  # notes say what was adjusted
     assert len(lines) == 1 and words in lines[0], r.err
     assert "NaN" not in r.out and "Infinity" not in r.out
 
@@ -94,3 +94,15 @@ def test_render_refuses_a_clip_it_cannot_draw(cli, tmp_path, rows, body, words):
 def test_rig_show_height_of_a_flat_body_or_a_non_finite_height(cli, tmp_path, height, words):
     p = _bvh(tmp_path, ["0 0 0"], "End Site\n{\nOFFSET 1 0 0\n}\n}\n")
     _one_line_refusal(cli("rig", "show", p, "--height", height), words)
+
+
+def test_render_refuses_a_skin_it_cannot_draw(cli, tmp_path):
+    from rig.gltf import write_gltf
+    from tests.rig.gltf_files import tiny_skin
+    far = tiny_skin()
+    far.vertices = far.vertices + 1e8  # a valid file, but the mesh is 100 000 km from its skeleton
+    write_gltf(far, tmp_path / "far.glb")
+    out = tmp_path / "x.png"
+    r = cli("render", _bvh(tmp_path, ["0 0 0 0 0 0"]), "--out", out, "--skin", tmp_path / "far.glb")
+    _one_line_refusal(r, f"{tmp_path / 'far.glb'}: skin 'gltf:far.glb' reaches 1e+08 m from the origin; the preview cannot show it past")
+    assert not out.exists()
