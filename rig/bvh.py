@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from .clip import Clip
-from .errors import MAX_VALUE, RigError, bad_number, check_depth, check_numbers, read_file
+from .errors import MAX_VALUE, RigError, bad_number, check_depth, check_numbers, read_file, to_number, to_whole
 from .rotation import axis_quat, quat_identity, quat_mul, quat_normalize, quat_to_euler
 from .skeleton import Site, Skeleton
 
@@ -63,7 +63,7 @@ class _Tokens:
     def number(self, what: str) -> float:
         tok, n = self.next(what)
         try:
-            v = float(tok)
+            v = to_number(tok)
         except ValueError:
             raise RigError(f"expected a number for {what}, found {tok!r}", self.path, n) from None
         why = bad_number(v)
@@ -77,7 +77,7 @@ class _Tokens:
     def integer(self, what: str) -> int:
         tok, n = self.next(what)
         try:
-            return int(tok)
+            return to_whole(tok)
         except ValueError:
             raise RigError(f"expected a whole number for {what}, found {tok!r}", self.path, n) from None
 
@@ -174,8 +174,8 @@ def parse_bvh(text: str, path: str | os.PathLike = "<bvh>") -> Clip:
     if len(hdr) < 2:
         raise RigError("MOTION needs 'Frames:' and 'Frame Time:' lines", path, lines[motion_at][0])
     (fn, fl), (tn, tl) = hdr[0], hdr[1]
-    frames = _header_number(fl, "Frames:", path, fn, int)
-    frame_time = _header_number(tl, "Frame Time:", path, tn, float)
+    frames = _header_number(fl, "Frames:", path, fn, to_whole)
+    frame_time = _header_number(tl, "Frame Time:", path, tn, to_number)
     if frames < 0:
         raise RigError(f"Frames must not be negative, got {frames}", path, fn)
     # a motor or a renderer is paced by this: zero, negative, NaN and sub-microsecond frames are refused
@@ -221,21 +221,15 @@ def _motion_block(body, frames, nch, path, frames_line) -> np.ndarray:
                 what = "short" if len(toks) < nch else "long"
                 raise RigError(f"motion row is {what}: {len(toks)} values, the hierarchy has {nch} channels",
                                path, n)
-            try:
-                rows.append([float(t) for t in toks])
-            except ValueError:
-                bad = next(t for t in toks if not _is_float(t))
-                raise RigError(f"motion row has a value that is not a number: {bad!r}", path, n) from None
+            row = []
+            for t in toks:
+                try:
+                    row.append(to_number(t))
+                except ValueError:
+                    raise RigError(f"motion row has a value that is not a number: {t!r}", path, n) from None
+            rows.append(row)
         data = np.array(rows, dtype=np.float64).reshape(frames, nch)
     return check_numbers(data, "motion value", path, lines=[n for n, _ in body])
-
-
-def _is_float(tok: str) -> bool:
-    try:
-        float(tok)
-        return True
-    except ValueError:
-        return False
 
 
 def _to_clip(joints: list[_Joint], data: np.ndarray, rate: float, path) -> Clip:

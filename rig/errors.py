@@ -7,6 +7,7 @@ or are too large to mean anything for a body, and hierarchies deeper than any bo
 from __future__ import annotations
 
 import os
+import re
 
 import numpy as np
 
@@ -64,6 +65,26 @@ def decode_text(data: bytes, path: str | os.PathLike | None = None) -> str:
         line = data[:e.start].count(b"\n") + 1
         col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
         raise RigError(f"not UTF-8 text: byte 0x{data[e.start]:02x} at column {col}", path, line) from None
+
+
+# numbers as numpy's text reader and the formats' specs write them: ASCII digits, no "1_000", no "\u0661" (Python's
+# float() takes both); nan/inf words are read so that the error can say they are not finite
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|[+-]?(?:nan|inf|infinity)", re.I)
+_WHOLE = re.compile(r"[+-]?[0-9]+")
+
+
+def to_number(token: str) -> float:
+    """``token`` as a float, or ValueError when it is not written as a decimal number."""
+    if not _NUMBER.fullmatch(token):
+        raise ValueError(f"not a number: {token!r}")
+    return float(token)
+
+
+def to_whole(token: str) -> int:
+    """``token`` as an int, or ValueError when it is not written as ASCII digits."""
+    if not _WHOLE.fullmatch(token):
+        raise ValueError(f"not a whole number: {token!r}")
+    return int(token)
 
 
 def bad_number(value: float) -> str | None:

@@ -9,7 +9,7 @@ import re
 import xml.parsers.expat
 from dataclasses import dataclass, field
 
-from .errors import MAX_DEPTH, RigError, check_depth, check_numbers, decode_text, read_file
+from .errors import MAX_DEPTH, RigError, check_depth, check_numbers, decode_text, read_file, to_number
 
 #: elements may nest this much deeper than the joints they hold (X3D, Scene, Transform and Group wrappers)
 WRAPPER_DEPTH = 32
@@ -72,7 +72,7 @@ def floats(node: Node, attr: str, count: int | None, path, default=None) -> list
     if raw is None:
         return default
     try:
-        vals = [float(v) for v in raw.replace(",", " ").split()]
+        vals = [to_number(v) for v in raw.replace(",", " ").split()]
     except ValueError:
         raise RigError(f"<{node.tag}> {attr}={_short(raw)!r} is not a list of numbers", path, node.line) from None
     check_numbers(vals, f"<{node.tag}> {attr}", path, node.line)

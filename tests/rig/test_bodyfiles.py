@@ -97,6 +97,8 @@ def test_hand_written_x3d_with_1x_names(tmp_path):
      "<Joint> center: nan is not a finite number"),
     ("inf.xml", '<Humanoid>\n<Joint name="root" center="0 1 0" llimit="-inf 0 0">\n</Joint>\n</Humanoid>\n', 2,
      "llimit: -inf is not a finite number"),
+    ("digits.xml", '<Humanoid>\n<Joint name="root" center="0 \u0661 0">\n</Joint>\n</Humanoid>\n', 2,
+     "is not a list of numbers"),
     ("huge.xml", '<Humanoid>\n<Joint name="root" center="0 1e300 0">\n</Joint>\n</Humanoid>\n', 2, "too large"),
     ("site.xml", '<Humanoid>\n<Joint name="root" center="0 1 0"><Segment name="s">\n'
                  '<Site name="top" translation="0 INF 0"/></Segment></Joint>\n</Humanoid>\n', 3, "inf is not a finite"),

@@ -138,6 +138,12 @@ def _bad(tmp_path, text):
     (GOOD.replace("OFFSET 0 -0.5 0\n    CHANNELS", "OFFSET 0 -0.5 0\n    SCALE 2\n    CHANNELS"), 9,
      "unknown keyword 'SCALE'"),
     (GOOD.replace("Frames: 2", "Frames: two"), 17, "Frames: needs a number"),
+    # Python's float() and int() take these; no BVH writer does, and numpy's reader refuses them
+    (GOOD.replace("Frames: 2", "Frames: \u0662"), 17, "Frames: needs a number, found '\u0662'"),
+    (GOOD.replace("CHANNELS 3 Zrotation", "CHANNELS \u0663 Zrotation"), 9, "expected a whole number for the channel"),
+    (GOOD.replace("OFFSET 0 1 0", "OFFSET 0 1_0 0"), 4, "expected a number for OFFSET y, found '1_0'"),
+    (GOOD.replace("0 1 0 0 0 0 0 0 20", "0 1 0 0 0 0 0 0 2_0"), 20, "not a number: '2_0'"),
+    (GOOD.replace("0 1 0 0 0 0 0 0 20", "0 1 0 0 0 0 0 0 \uff12"), 20, "not a number: '\uff12'"),
     (GOOD[:GOOD.index("MOTION")].rsplit("}", 1)[0], None, "no MOTION section|ends inside the hierarchy"),
     ("", 1, "empty file"),
     ("HELLO\n", 1, "expected HIERARCHY"),
