@@ -165,6 +165,9 @@ def read_gltf(path: str | os.PathLike, name_map: dict[str, str] | None = None) -
     mats = glob[np.asarray(joints)] @ ibm
     v = np.einsum("vk,vkab,vb->va", w, mats[jn][..., :3, :3], v) + np.einsum("vk,vka->va", w, mats[jn][..., :3, 3])
     check_numbers(v, f"{sname}: the posed vertices (joint transforms times inverse bind matrices)", path)
+    if not np.ptp(v, axis=0).max() > 0:  # a zero scale or inverse bind matrix: nothing left to draw
+        raise RigError(f"{sname}: every posed vertex lands on one point (a zero scale on a joint node, or a zero "
+                       "inverse bind matrix?)", path)
     names = [nodes[n].get("name") for n in joints]
     skel, order = _skeleton(names, joints, glob, parent, path, name_map)
     return Skin(v, f, order[jn], w, skeleton=skel, name=f"gltf:{path.name}", meta={"source": str(path)})

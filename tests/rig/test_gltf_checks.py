@@ -91,6 +91,7 @@ PRIM = ("meshes", 0, "primitives", 0)
     (("nodes", 1, "rotation"), [0, 0, 0, 0], r"node 1 rotation \[0.0, 0.0, 0.0, 0.0\] is not a unit quaternion"),
     (("nodes", 1, "scale"), [1, 1e300, 1], r"node 1 scale: 1e\+300 is too large"),
     (("nodes", 0, "matrix"), [1e9] * 16, r"node 1: its transform composed from the root is too large"),
+    (("nodes", 0, "scale"), [0, 0, 0], r"skin 0: every posed vertex lands on one point"),
     (("asset", "version"), "1.0", r"asset.version is '1.0'; only glTF 2.0 is read"),
     (("meshes", 0, "primitives"), {}, r"mesh 0 has no primitives array"),
     (PRIM + ("attributes",), {"POSITION": 0}, r"mesh 0 primitive 0 lacks POSITION, JOINTS_0 or WEIGHTS_0"),
