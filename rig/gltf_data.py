@@ -59,6 +59,9 @@ def load(path: Path) -> tuple[dict, bytes | None]:
     try:
         doc = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as e:
+        if blob is not None or data[:4] == _GLB_MAGIC:  # a binary file has no lines: say where in its JSON chunk
+            raise RigError(f"not valid glTF JSON: {e.msg} (JSON chunk line {e.lineno}, column {e.colno})",
+                           path) from None
         raise RigError(f"not valid glTF JSON: {e.msg} (column {e.colno})", path, e.lineno) from None
     except ValueError as e:  # NaN / Infinity literals
         raise RigError(f"not valid glTF JSON: {e}", path) from None

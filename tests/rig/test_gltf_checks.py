@@ -155,6 +155,12 @@ def test_a_truncated_glb_names_the_problem(tmp_path):
         (tmp_path / "cut.glb").write_bytes(data[:cut])
         with pytest.raises(RigError, match=words):
             read_gltf(tmp_path / "cut.glb")
+    broken = bytearray(data)
+    broken[21] = ord("#")  # inside the JSON chunk
+    (tmp_path / "json.glb").write_bytes(bytes(broken))
+    with pytest.raises(RigError, match=r"json.glb: not valid glTF JSON: .* \(JSON chunk line 1, column 2\)") as e:
+        read_gltf(tmp_path / "json.glb")
+    assert e.value.line is None  # a binary file has no lines to point at
     (tmp_path / "nobin.glb").write_bytes(data[:8] + (20 + len(data[20:20 + int.from_bytes(data[12:16], "little")])
                                                       ).to_bytes(4, "little") + data[12:20 + int.from_bytes(data[12:16], "little")])
     with pytest.raises(RigError, match="buffer 0 has no uri and the file has no GLB binary chunk"):
