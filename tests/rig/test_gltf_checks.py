@@ -161,7 +161,7 @@ def test_a_truncated_glb_names_the_problem(tmp_path):
     with pytest.raises(RigError, match=r"json.glb: not valid glTF JSON: .* \(JSON chunk line 1, column 2\)") as e:
         read_gltf(tmp_path / "json.glb")
     assert e.value.line is None  # a binary file has no lines to point at
-    (tmp_path / "nobin.glb").write_bytes(data[:8] + (20 + len(data[20:20 + int.from_bytes(data[12:16], "little")])
-                                                      ).to_bytes(4, "little") + data[12:20 + int.from_bytes(data[12:16], "little")])
+    json_end = 20 + int.from_bytes(data[12:16], "little")  # header (12) + JSON chunk header (8) + JSON
+    (tmp_path / "nobin.glb").write_bytes(data[:8] + json_end.to_bytes(4, "little") + data[12:json_end])
     with pytest.raises(RigError, match="buffer 0 has no uri and the file has no GLB binary chunk"):
         read_gltf(tmp_path / "nobin.glb")
