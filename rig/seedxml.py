@@ -20,7 +20,7 @@ import numpy as np
 
 from .errors import RigError, check_depth
 from .skeleton import Site, Skeleton
-from .xmlnodes import Node, escape, floats, parse_xml
+from .xmlnodes import escape, floats, parse_xml
 
 
 def read_seed_xml(path: str | os.PathLike) -> Skeleton:

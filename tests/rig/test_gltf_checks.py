@@ -10,7 +10,7 @@ from rig import RigError
 from rig.errors import MAX_DEPTH
 from rig.gltf import read_gltf
 
-from tests.rig.gltf_files import patch, save, set_blob, tiny_gltf, tiny_skin
+from tests.rig.gltf_files import blob, patch, save, tiny_gltf, tiny_skin
 
 
 @pytest.fixture
@@ -138,7 +138,6 @@ def test_a_node_chain_deeper_than_the_bound_is_refused_without_recursion(tmp_pat
 
 
 def test_an_external_buffer_beside_the_file_and_a_glb_read_the_same(tmp_path, doc):
-    from tests.rig.gltf_files import blob
     (tmp_path / "my buffer.bin").write_bytes(bytes(blob(doc)))
     ext = copy.deepcopy(doc)
     ext["buffers"][0]["uri"] = "my%20buffer.bin"
