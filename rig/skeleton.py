@@ -12,7 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import hanim
-from .errors import RigError
+from .errors import MAX_VALUE, RigError
 
 
 @dataclass
@@ -61,6 +61,9 @@ class Skeleton:
             raise RigError("the first joint must be the only root")
         if np.any(self.parents[1:] >= np.arange(1, j)):
             raise RigError("joints must be listed parents first")
+        bad = ~np.isfinite(self.centers).all(axis=1)
+        if bad.any():  # every reader guarantees this; a NaN centre would reach FK, motors and renders silently
+            raise RigError(f"joint {self.names[int(np.argmax(bad))]}: centre is not finite")
         if np.any(self.lower > self.upper):
             bad = self.names[int(np.argwhere(self.lower > self.upper)[0, 0])]
             raise RigError(f"joint {bad}: lower limit above upper limit")
@@ -101,6 +104,21 @@ class Skeleton:
         i = self.index(name)
         return [self.names[c] for c in np.flatnonzero(self.parents == i)]
 
+    def walk(self):
+        """Depth-first walk of the tree without recursion: ``(joint, depth, entering)`` for every joint, once with
+        ``entering`` True before its subtree and once with False after it (writers open and close nesting there).
+        Children come in index order."""
+        children = [[] for _ in self.names]
+        for i in range(1, len(self.names)):
+            children[self.parents[i]].append(i)
+        stack = [(0, 0, True)]
+        while stack:
+            i, depth, entering = stack.pop()
+            yield i, depth, entering
+            if entering:
+                stack.append((i, depth, False))
+                stack.extend((c, depth + 1, True) for c in reversed(children[i]))
+
     def site(self, name: str) -> Site:
         for s in self.sites:
             if s.name == name:
@@ -138,10 +156,10 @@ class Skeleton:
 
     def scaled(self, height: float) -> "Skeleton":
         """The same skeleton uniformly scaled so that :attr:`height` is ``height`` (metres)."""
-        if not height > 0:
-            raise RigError(f"body height must be positive, got {height}")
+        if not 0 < height <= MAX_VALUE:
+            raise RigError(f"body height must be a positive finite number, got {height}")
         if not self.height > 0:
-            raise RigError(f"skeleton {self.name!r} has no height to scale (its joints and sites all lie at one height)")
+            raise RigError(f"skeleton {self.name!r} has no height to scale (all its joints and sites are level)")
         k = height / self.height
         return Skeleton(list(self.names), self.parents.copy(), self.centers * k, self.lower.copy(), self.upper.copy(),
                         list(self.segments), [Site(s.name, s.joint, s.offset * k) for s in self.sites], self.name)

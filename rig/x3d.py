@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import RigError
+from .errors import RigError, check_depth
 from .skeleton import Site, Skeleton
 from .skin import Skin
 from .xmlnodes import Node, escape, floats, parse_xml
@@ -34,37 +34,43 @@ def read_x3d_with_skin(path: str | os.PathLike) -> tuple[Skeleton, Skin | None]:
         raise RigError(f"<HAnimHumanoid> needs exactly one skeleton root HAnimJoint, found {len(roots)}",
                        path, hum.line)
     names, parents, centers, lo, hi, segs, sites, weights = [], [], [], [], [], [], [], []
+    seen: set[str] = set()
 
-    def visit(node: Node, parent: int):
+    stack = [(roots[0], -1, 1)]  # (joint element, parent index, depth): parents are read before children
+    while stack:
+        node, parent, depth = stack.pop()
         name = node.attrib.get("name")
         if not name:
             raise RigError("<HAnimJoint> without a name", path, node.line)
-        if name in names:
+        if name in seen:
             raise RigError(f"joint {name!r} appears twice in the skeleton", path, node.line)
+        check_depth(depth, f"joint {name!r}", path, node.line)
         me = len(names)
+        seen.add(name)
         names.append(name)
         parents.append(parent)
         centers.append(floats(node, "center", 3, path, [0.0, 0.0, 0.0]))
         lo.append(_limit(node, "llimit", -np.pi, path))
         hi.append(_limit(node, "ulimit", np.pi, path))
         segs.append("")
-        idx = floats(node, "skinCoordIndex", None, path, [])
+        n_idx = len(floats(node, "skinCoordIndex", None, path, []))
         w = floats(node, "skinCoordWeight", None, path, [])
-        if len(idx) != len(w):
-            raise RigError(f"joint {name!r}: {len(idx)} skinCoordIndex values but {len(w)} skinCoordWeight values",
+        if n_idx != len(w):
+            raise RigError(f"joint {name!r}: {n_idx} skinCoordIndex values but {len(w)} skinCoordWeight values",
                            path, node.line)
-        weights.append((me, idx, w, node.line))
+        weights.append((me, node, w))
+        kids = []
         for ch in node.children:
             if ch.tag == "HAnimJoint" and "USE" not in ch.attrib:
-                visit(ch, me)
+                kids.append((ch, me, depth + 1))
             elif ch.tag == "HAnimSegment":
                 segs[me] = ch.attrib.get("name", "")
                 for s in ch.iter("HAnimSite"):
                     sites.append(_site(s, me, path))
             elif ch.tag == "HAnimSite":
                 sites.append(_site(ch, me, path))
+        stack.extend(reversed(kids))
 
-    visit(roots[0], -1)
     c = np.array(centers, float)
     site_objs = [Site(n, j, np.asarray(t, float) - c[j]) for n, j, t in sites]
     try:
@@ -103,23 +109,35 @@ def _read_skin(hum: Node, weights, path) -> Skin | None:
     for shape in (c for c in hum.children if c.attrib.get("containerField") == "skin"):
         for ifs in shape.iter("IndexedFaceSet"):
             poly = []
-            for v in floats(ifs, "coordIndex", None, path, []) + [-1]:
+            for v in _indices(ifs, "coordIndex", path, lowest=-1) + [-1]:
                 if v < 0:
                     faces += [(poly[0], poly[k], poly[k + 1]) for k in range(1, len(poly) - 1)]
                     poly = []
                 else:
-                    poly.append(int(v))
+                    poly.append(v)
     influences = [dict() for _ in range(len(verts))]
-    for joint, idx, w, line in weights:
+    for joint, node, w in weights:
+        idx = _indices(node, "skinCoordIndex", path)
+        if w and min(w) < 0:
+            raise RigError(f"joint {node.attrib.get('name')!r}: skinCoordWeight {min(w):g} is negative", path,
+                           node.line)
         for i, wt in zip(idx, w):
-            i = int(i)
             if not 0 <= i < len(verts):
-                raise RigError(f"skinCoordIndex {i} is outside the {len(verts)} skin points", path, line)
+                raise RigError(f"skinCoordIndex {i} is outside the {len(verts)} skin points", path, node.line)
             influences[i][joint] = influences[i].get(joint, 0.0) + wt
     faces = np.array(faces, np.int64).reshape(-1, 3)
     if len(faces) and faces.max() >= len(verts):
         raise RigError("the skin's coordIndex refers past the skinCoord points", path, coord.line)
     return Skin.from_influences(verts, faces, influences)
+
+
+def _indices(node: Node, attr: str, path, lowest: int = 0) -> list[int]:
+    """A list of whole-number indices (not below ``lowest``; X3D's coordIndex uses -1 to end a polygon)."""
+    vals = floats(node, attr, None, path, [])
+    bad = next((v for v in vals if v != int(v) or v < lowest), None)
+    if bad is not None:
+        raise RigError(f"<{node.tag}> {attr} holds {bad:g}, which is not an index", path, node.line)
+    return [int(v) for v in vals]
 
 
 def write_x3d(skel: Skeleton, path: str | os.PathLike, skin: Skin | None = None) -> None:
@@ -131,9 +149,6 @@ def write_x3d(skel: Skeleton, path: str | os.PathLike, skin: Skin | None = None)
            '  <head><component name="HAnim" level="1"/></head>',
            "  <Scene>",
            f'    <HAnimHumanoid DEF="{h}" name="{h}" version="2.0">']
-    children = [[] for _ in skel.names]
-    for i in range(1, len(skel)):
-        children[skel.parents[i]].append(i)
     per_joint = [([], []) for _ in skel.names]
     if skin is not None:
         for vi in range(len(skin.vertices)):
@@ -143,8 +158,11 @@ def write_x3d(skel: Skeleton, path: str | os.PathLike, skin: Skin | None = None)
                     per_joint[skin.joints[vi, k]][1].append(skin.weights[vi, k])
     site_pos = skel.site_positions()
 
-    def emit(i, depth):
-        pad = "  " * depth
+    for i, depth, entering in skel.walk():
+        pad = "  " * (depth + 3)
+        if not entering:
+            out.append(f"{pad}</HAnimJoint>")
+            continue
         n = escape(skel.names[i])
         cf = ' containerField="skeleton"' if i == 0 else ""
         attrs = f'DEF="{h}_{n}" name="{n}" center="{v(skel.centers[i])}" llimit="{v(skel.lower[i])}" ' \
@@ -161,11 +179,6 @@ def write_x3d(skel: Skeleton, path: str | os.PathLike, skin: Skin | None = None)
                 out.append(f'{pad}    <HAnimSite DEF="{h}_{escape(s.name)}" name="{escape(s.name)}" '
                            f'translation="{v(site_pos[k])}"/>')
             out.append(f"{pad}  </HAnimSegment>")
-        for c in children[i]:
-            emit(c, depth + 1)
-        out.append(f"{pad}</HAnimJoint>")
-
-    emit(0, 3)
     for n in skel.names:
         out.append(f'      <HAnimJoint USE="{h}_{escape(n)}" containerField="joints"/>')
     if skin is not None:
