@@ -17,8 +17,8 @@ from typing import Callable, Iterable
 
 import numpy as np
 
-from rig.clip import Clip
-from robot.actuation import actuator_clip, joint_to_actuator_angles
+from rig.clip import Clip, Pose
+from robot.actuation import actuator_clip, actuator_to_joint_rotations, joint_to_actuator_angles
 from robot.actuator import ActuatorGroup
 from robot.hardware import Hardware
 from robot.profile import Profile
@@ -28,6 +28,7 @@ from robot.supervisor import Supervisor
 from robot.twin import simulated_twin
 
 from .bvh_recorder import BvhRecorder
+from .errors import RetargetError
 from .loop import ActuatorSource, ActuatorStage, Frame, Loop, LoopStats, RetargetStage, Source
 from .retarget import Retargeter
 
@@ -110,8 +111,8 @@ class DriveRun:
 class SupervisedSink:
     """The loop's sink onto the actuators: each frame's goal through the supervisor, and the pose read back."""
 
-    def __init__(self, supervisor: Supervisor):
-        self.supervisor = supervisor
+    def __init__(self, supervisor: Supervisor, on_tick: Callable | None = None):
+        self.supervisor, self.on_tick = supervisor, on_tick
         self.asked, self.sent, self.present, self.times = [], [], [], []
 
     def __call__(self, frame: Frame) -> None:
@@ -119,7 +120,10 @@ class SupervisedSink:
         self.asked.append(np.asarray(frame.angles, float))
         self.sent.append(sent)
         self.times.append(frame.t)
-        self.present.append(self.supervisor.read_present())
+        present = self.supervisor.read_present()
+        self.present.append(present)
+        if self.on_tick is not None:
+            self.on_tick(frame, sent, present)
 
     @property
     def clamped_fraction(self) -> float:
@@ -150,13 +154,16 @@ class StatusSink:
 
 def drive(robot: ActuatorGroup, source: Source, *, rate_hz: float, duration: float, sinks: Iterable = (),
           progress: Callable[[float], None] | None = None, policy: SafetyPolicy = SafetyPolicy(),
-          say: Say | None = None, status: Callable[[dict], None] | None = None) -> DriveRun:
+          say: Say | None = None, status: Callable[[dict], None] | None = None,
+          read: Callable[[], np.ndarray] | None = None, on_tick: Callable | None = None) -> DriveRun:
     """Run ``source`` onto ``robot`` for ``duration`` s at ``rate_hz`` under a supervisor (see the module's text);
-    the safe state is confirmed however the run ends. ``status(dict)`` gets a live status a few times a second."""
-    sup = Supervisor(robot, policy, say=say)
+    the safe state is confirmed however the run ends. ``status(dict)`` gets a live status a few times a second;
+    ``read`` replaces the robot's own read for the pose read back, and ``on_tick(frame, sent, present)`` sees each
+    tick's goal as sent and the pose read back (a recorder's hooks)."""
+    sup = Supervisor(robot, policy, say=say, read=read)
     try:
         sup.start(source(0.0).angles, rate_hz)
-        sink = SupervisedSink(sup)
+        sink = SupervisedSink(sup, on_tick)
         extra = [StatusSink(sink, status, rate_hz)] if status is not None else []
         stats = Loop(source, [], [sink, *sinks, *extra], rate_hz=rate_hz).run(duration, progress=progress)
     finally:
@@ -184,21 +191,114 @@ def _notes(say: Say | None, *groups: ActuatorGroup) -> None:
                 say(f"note: {note}")
 
 
-# --- the jobs ----------------------------------------------------------------------------------------------------
+# --- the jobs: one path for puppet, demo and drive ----------------------------------------------------------------
+def clip_angles(clip: Clip, robot: Profile, rate: float) -> np.ndarray:
+    """A motion clip (any skeleton H-Anim names map onto) as the robot's actuator angles at ``rate``, (F, A) rad."""
+    c = clip.resample(rate) if abs(clip.rate - rate) > 1e-9 else clip
+    moved = Retargeter(c.skeleton, robot.skeleton)(c)
+    return joint_to_actuator_angles(robot, moved.rotations)
+
+
+def replay_angles(path, robot: Profile, rate: float, target: str = "robot") -> np.ndarray:
+    """The goals a recording sent to ``target``, as ``robot``'s actuator angles on an even grid at ``rate``,
+    (F, A) rad; every actuator of the profile must be in the recording."""
+    from .record import read_recording
+
+    track = read_recording(path).goals(target)
+    names = [a.name for a in robot.actuators]
+    missing = [n for n in names if n not in track.names]
+    if missing:
+        raise RetargetError(f"{path}: the recording has no goals for {', '.join(missing)} of {robot.name!r} "
+                            f"(it has: {', '.join(track.names)})")
+    values = track.even(rate)
+    return values[:, [track.names.index(n) for n in names]]
+
+
+@dataclass
+class Job:
+    """What one run did: the drive, the profiles it ran on (a twin's with ``sim``), the scan rows."""
+
+    run: DriveRun
+    robot: Profile
+    found: list = field(default_factory=list)
+
+    def summary(self) -> dict:
+        return dict(summary_of(self.run), robot=self.robot.name)
+
+
+def run_job(robot: Profile, *, angles: np.ndarray | None = None, puppet: Profile | None = None,
+            duration: float | None = None, rate_hz: float | None = None, sim: bool = False, progress=None,
+            say: Say | None = None, status=None, record=None, sinks: Iterable = (),
+            announce: Callable[[list, Profile], None] | None = None) -> Job:
+    """Drive ``robot`` (its simulated twin with ``sim``) from precomputed ``angles`` (F, A) at ``rate_hz`` (a walk,
+    a clip, a replay), from a ``puppet`` (live, torque off), or from both (the puppet's joints from the puppet, the
+    rest from the angles), supervised. ``record`` (a path) records it to MCAP: per source and per bus the raw ticks
+    as read, joint angles, goals as sent, the body's frames, supervisor events. ``announce(found, target)`` is
+    called once every actuator has answered."""
+    if angles is None and puppet is None:
+        raise ValueError("run_job needs angles, a puppet, or both")
+    hz = float(rate_hz or robot.rate_hz)
+    target = simulated_twin(robot) if sim else robot
+    names = [a.name for a in robot.actuators]
+    with ExitStack() as stack:
+        rec = None
+        if record is not None:
+            from .record import McapRecorder
+
+            rec = stack.enter_context(McapRecorder(record, metadata={"robot": robot.name, "sim": str(sim)}))
+            rec.profile("robot", robot)
+        body = stack.enter_context(Hardware(target))
+        groups, found = [body], []
+        source = AnglesSource(np.asarray(angles, float), hz) if angles is not None else None
+        if puppet is not None:
+            rig = simulated_twin(puppet) if sim else puppet
+            arm = stack.enter_context(Hardware(rig))
+            groups.append(arm)
+            found += arm.check()
+            arm.disable()   # a puppet is moved by hand: a simulated one by a simulated hand
+            read = arm.read if rec is None else rec.reader("puppet", arm, puppet)
+            if rec is not None:
+                rec.profile("puppet", puppet)
+            live = PuppetSource(read, puppet, robot, SimHand(rig))
+            if source is None:
+                source = live
+            else:
+                arm_joints = {a.joint for a in puppet.actuators}
+                source = Overlay(source, live, np.array([a.joint in arm_joints for a in robot.actuators]))
+        _notes(say, *groups)
+        if announce is not None:
+            announce(found + body.check(), target)
+        length = duration if duration is not None else (len(angles) / hz if angles is not None else 10.0)
+        hooks = {"say": say}
+        if rec is not None:
+            source = rec.clocked(source)
+
+            def on_tick(frame, sent, present):
+                rec.goals("robot", names, sent, t_loop=frame.t)
+                if np.all(np.isfinite(present)):
+                    q = actuator_to_joint_rotations(robot, present[None])[0]
+                    rec.pose("robot", Pose(robot.skeleton, q, robot.skeleton.centers[0].copy()), t_loop=frame.t)
+
+            def both(message):
+                rec.say(message)
+                if say is not None:
+                    say(message)
+
+            hooks = dict(read=rec.reader("robot", body, target), on_tick=on_tick, say=both)
+        run = drive(body, source, rate_hz=hz, duration=length, policy=robot.safety, progress=progress,
+                    status=status, sinks=sinks, **hooks)
+    return Job(run, target, found)
+
+
 def puppet_to_robot(puppet: Profile, robot: Profile, *, duration: float, rate_hz: float | None = None,
                     record: Path | None = None, progress=None, say: Say | None = None) -> dict:
-    """Capture a puppet arm (torque off) and drive the robot with it; returns the run summary."""
-    hz = rate_hz or robot.rate_hz
+    """`marionette puppet`: capture a puppet arm (torque off) and drive the robot with it; ``record`` writes the
+    retargeted motion as BVH as the run goes (a kill loses at most the last 100 ms). Returns the run summary."""
+    hz = float(rate_hz or robot.rate_hz)
     with ExitStack() as stack:
-        arm = stack.enter_context(Hardware(puppet))
-        body = stack.enter_context(Hardware(robot))
-        _notes(say, arm, body)
-        arm.check()
-        arm.disable()  # a puppet is moved by hand
-        # written as the run goes: a kill loses at most the last 100 ms, and the file is whole at every flush
         sinks = [stack.enter_context(BvhRecorder(record, robot.skeleton, hz))] if record is not None else []
-        source = PuppetSource(arm.read, puppet, robot, SimHand(puppet))
-        run = drive(body, source, rate_hz=hz, duration=duration, sinks=sinks, policy=robot.safety, progress=progress)
+        job = run_job(robot, puppet=puppet, duration=duration, rate_hz=hz, progress=progress, say=say, sinks=sinks)
+    run = job.run
     final = run.present[np.all(np.isfinite(run.present), axis=1)][-1]
     return {"puppet": puppet.name, "robot": robot.name, **run.stats.as_dict(),
             "clamped_fraction": round(run.clamped_fraction, 4),
@@ -218,60 +318,20 @@ class PuppetWalk:
 
 
 def walk_with_puppet_arm(robot: Profile, puppet: Profile, walk_angles: np.ndarray, walk_clip: Clip, *,
-                         duration: float, progress=None, say: Say | None = None) -> PuppetWalk:
+                         duration: float, sim: bool = False, record=None, progress=None,
+                         say: Say | None = None) -> PuppetWalk:
     """Legs (and everything the puppet does not reach) from a walk, the puppet's joints from the puppet."""
-    arm_joints = {a.joint for a in puppet.actuators}
-    from_puppet = np.array([a.joint in arm_joints for a in robot.actuators])
-    with Hardware(puppet) as arm, Hardware(robot) as body:
-        _notes(say, arm, body)
-        found = arm.check() + body.check()
+    def announce(found, target):
         if say is not None:
-            ports = ", ".join(f"{s.port} ({s.protocol})" for p in (robot, puppet) for s in p.buses.values())
+            ports = ", ".join(f"{s.port or s.options.get('interface')} ({s.protocol})"
+                              for p in (target, puppet) for s in p.buses.values())
             say(f"3/5 buses: {len(found)} servos answered on {ports}")
-        arm.disable()
-        walk = AnglesSource(walk_angles, robot.rate_hz)
-        source = Overlay(walk, PuppetSource(arm.read, puppet, robot, SimHand(puppet)), from_puppet)
-        if say is not None:
             say(f"4/5 driving: legs from the gait, arm from the puppet, {robot.rate_hz:g} Hz for {duration:g} s "
                 "(after a ramp-in from the present pose)")
-        run = drive(body, source, rate_hz=robot.rate_hz, duration=duration, progress=progress, policy=robot.safety)
+
+    job = run_job(robot, angles=walk_angles, puppet=puppet, duration=duration, sim=sim, record=record,
+                  progress=progress, announce=announce)
+    run = job.run
     grid = np.arange(0.0, run.times[-1] + 1e-9, 1.0 / robot.rate_hz)
     clip = actuator_clip(robot, run.even(robot.rate_hz), robot.rate_hz, walk_clip.sample(grid).root_position)
-    return PuppetWalk(run, clip, found)
-
-
-# --- `marionette drive`: one robot, one source --------------------------------------------------------------------
-def clip_angles(clip: Clip, robot: Profile, rate: float) -> np.ndarray:
-    """A motion clip (any skeleton H-Anim names map onto) as the robot's actuator angles at ``rate``, (F, A) rad."""
-    c = clip.resample(rate) if abs(clip.rate - rate) > 1e-9 else clip
-    moved = Retargeter(c.skeleton, robot.skeleton)(c)
-    return joint_to_actuator_angles(robot, moved.rotations)
-
-
-def drive_profile(robot: Profile, *, angles: np.ndarray | None = None, puppet: Profile | None = None,
-                  duration: float | None = None, rate_hz: float | None = None, sim: bool = False, progress=None,
-                  say: Say | None = None, status=None) -> dict:
-    """`marionette drive`: precomputed ``angles`` (F, A) at ``rate_hz`` (a walk, a clip, a replay) or a ``puppet``
-    onto ``robot`` (its simulated twin with ``sim``), supervised; returns :func:`summary_of` the run."""
-    if (angles is None) == (puppet is None):
-        raise ValueError("drive_profile takes angles or a puppet")
-    hz = float(rate_hz or robot.rate_hz)
-    target = simulated_twin(robot) if sim else robot
-    with ExitStack() as stack:
-        body = stack.enter_context(Hardware(target))
-        groups = [body]
-        if puppet is not None:
-            rig = simulated_twin(puppet) if sim else puppet
-            arm = stack.enter_context(Hardware(rig))
-            groups.append(arm)
-            arm.check()
-            arm.disable()   # a puppet is moved by hand: a simulated one by a simulated hand
-            source = PuppetSource(arm.read, puppet, robot, SimHand(rig))
-            length = duration if duration is not None else 10.0
-        else:
-            source = AnglesSource(np.asarray(angles, float), hz)
-            length = duration if duration is not None else len(angles) / hz
-        _notes(say, *groups)
-        run = drive(body, source, rate_hz=hz, duration=length, policy=robot.safety, progress=progress,
-                    status=status)
-    return dict(summary_of(run), robot=target.name)
+    return PuppetWalk(run, clip, job.found)

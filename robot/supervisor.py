@@ -48,8 +48,11 @@ class Supervisor:
 
     def __init__(self, group: ActuatorGroup, policy: SafetyPolicy = SafetyPolicy(), *,
                  clock: Callable[[], float] = time.monotonic, sleep: Callable[[float], None] = time.sleep,
-                 say: Callable[[str], None] | None = None):
+                 say: Callable[[str], None] | None = None, read: Callable[[], np.ndarray] | None = None):
+        """``read`` replaces ``group.read`` for the pose read back each cycle (a recorder's, which keeps the raw
+        ticks it came from)."""
         self.group, self.policy, self.clock, self.sleep, self.say = group, policy, clock, sleep, say
+        self.read = read or group.read
         self.events: list[Event] = []
         self.counts: Counter = Counter()
         self.target: np.ndarray | None = None
@@ -165,7 +168,7 @@ class Supervisor:
     def read_present(self) -> np.ndarray:
         """(A,) present pose, rad; a lost reply reads as the last goal sent (and counts as a transient error)."""
         try:
-            return self.group.read()
+            return self.read()
         except (NoReply, BusError) as e:
             if isinstance(e, PortError):
                 self._stop("bus lost", str(e))

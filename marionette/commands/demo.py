@@ -56,6 +56,7 @@ def demo(out: Path = typer.Option(Path("out"), "--out", help="Folder for the fil
         say(f"    note: {note}")
 
     walked = walk_with_puppet_arm(hum, pup, rw.angles, rw.clip, duration=duration, say=say,
+                                  record=out / "demo.mcap",
                                   progress=progress if (sys.stderr.isatty() and not as_json) else None)
     run, servo_clip = walked.run, walked.servo_clip
     write_bvh(servo_clip, out / "demo_servos.bvh")
@@ -64,10 +65,14 @@ def demo(out: Path = typer.Option(Path("out"), "--out", help="Folder for the fil
     summary = {"gait": gsum, "loop": stats.as_dict(), "clamped_fraction": round(run.clamped_fraction, 4),
                "tracking_error_rad": {"median": round(float(np.median(track)), 4),
                                       "p99": round(float(np.percentile(track, 99)), 4)},
-               "safe_state": hum.safe_state, "files": [str(out / "gait.png"), str(out / "walk_generated.bvh"),
-                                                      str(out / "demo_servos.bvh")]}
+               "safe_state": hum.safe_state, "safe_state_ok": run.supervisor["safe_state_ok"],
+               "files": [str(out / "gait.png"), str(out / "walk_generated.bvh"), str(out / "demo_servos.bvh"),
+                         str(out / "demo.mcap")]}
     say(f"    loop {stats.rate_hz:.1f} Hz (p99 period {stats.period_p99_ms:.1f} ms, {stats.overruns} late ticks), "
         f"tracking error median {summary['tracking_error_rad']['median']:.4f} rad; servos left {hum.safe_state}")
+    say(f"    recorded {out / 'demo.mcap'}: open it in Foxglove (the 3D panel plays /robot/tf; plot /robot/goals, "
+        f"/puppet/joints; /supervisor/events in a Log panel), or `marionette export {out / 'demo.mcap'} "
+        f"--source robot --out servos.bvh`")
     if render:
         from .view import render_file
 

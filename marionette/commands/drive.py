@@ -1,5 +1,5 @@
-"""`marionette drive PROFILE`: one robot, one source (a generated walk, a clip, a puppet), supervised; `--sim` runs
-the same profile on its simulated twin."""
+"""`marionette drive PROFILE`: one robot, one source (a generated walk, a clip, a puppet, a recording's goals),
+supervised, optionally recorded to MCAP; `--sim` runs the same profile on its simulated twin."""
 from __future__ import annotations
 
 import json
@@ -10,6 +10,7 @@ from typing import Optional
 
 import typer
 
+from marionette.paths import output, readable
 from robot.profile import load_profile
 
 from .puppet import progress
@@ -30,6 +31,7 @@ def drive_cmd(profile: Path = typer.Argument(..., help="Robot profile (TOML)"),
               walk: bool = typer.Option(False, "--walk", help="Source: a generated walk (see `marionette walk`)"),
               clip: Optional[Path] = typer.Option(None, "--clip", help="Source: a motion file (.bvh), retargeted"),
               puppet: Optional[Path] = typer.Option(None, "--puppet", help="Source: a puppet profile, live"),
+              replay: Optional[Path] = typer.Option(None, "--replay", help="Source: the goals of a recording (.mcap)"),
               speed: Optional[float] = typer.Option(None, "--speed", min=0.001, max=5.0, help="Walk speed, m/s"),
               step_length: Optional[float] = typer.Option(None, "--step-length", min=0.001, max=2.0,
                                                           help="Walk step length, m"),
@@ -41,22 +43,33 @@ def drive_cmd(profile: Path = typer.Argument(..., help="Robot profile (TOML)"),
                                                        help="Seconds (default: the source's length; a puppet 10)"),
               rate: Optional[float] = typer.Option(None, "--rate", min=1.0, max=2000.0,
                                                    help="Loop rate, Hz (default: the profile's)"),
+              record: Optional[Path] = typer.Option(None, "--record", help="Record the run to MCAP (.mcap; opens in "
+                                                                           "Foxglove)"),
               as_json: bool = typer.Option(False, "--json", help="End with the run's summary as one JSON object")):
     """Drive a robot from one source through the supervisor: ramp-in, limits, watchdogs, the safe state."""
-    given = [n for n, v in (("--walk", walk), ("--clip", clip), ("--puppet", puppet)) if v]
+    given = [n for n, v in (("--walk", walk), ("--clip", clip), ("--puppet", puppet), ("--replay", replay)) if v]
     if len(given) != 1:
-        raise typer.BadParameter(f"give exactly one source of --walk, --clip, --puppet (got {', '.join(given) or 'none'})")
+        raise typer.BadParameter("give exactly one source of --walk, --clip, --puppet, --replay "
+                                 f"(got {', '.join(given) or 'none'})")
     if not walk and any(v is not None for v in (speed, step_length, cadence, turn_radius)):
         raise typer.BadParameter("--speed, --step-length, --cadence and --turn-radius go with --walk")
+    if record is not None:
+        output(record, (".mcap",), "--record")
+    for path, option in ((clip, "--clip"), (replay, "--replay")):
+        if path is not None:
+            readable(path, option)
     robot = load_profile(profile)
     if robot.kind == "puppet":
         raise typer.BadParameter(f"{profile} is a puppet profile (moved by hand, torque off): drive a robot",
                                  param_hint="PROFILE")
     hz = float(rate or robot.rate_hz)
     say = lambda m: print(m, file=sys.stderr)   # noqa: E731
-    kw = dict(duration=duration, rate_hz=hz, sim=sim, say=say,
+    kw = dict(duration=duration, rate_hz=hz, sim=sim, say=say, record=record,
               status=_status if sys.stderr.isatty() else None)
-    from retarget.drive import clip_angles, drive_profile
+    from retarget.drive import clip_angles, replay_angles, run_job
+
+    def drive_profile(robot, **kw):
+        return run_job(robot, **kw).summary()
 
     if walk:
         from retarget.gait import Path as GaitPath
@@ -68,6 +81,8 @@ def drive_cmd(profile: Path = typer.Argument(..., help="Robot profile (TOML)"),
         for note in rw.notes:
             say(f"note: {note}")
         summary = drive_profile(robot, angles=rw.angles, **kw)
+    elif replay is not None:
+        summary = drive_profile(robot, angles=replay_angles(replay, robot, hz), **kw)
     elif clip is not None:
         from rig.formats import read_clip
 
@@ -77,9 +92,13 @@ def drive_cmd(profile: Path = typer.Argument(..., help="Robot profile (TOML)"),
         if pup.kind != "puppet":
             raise typer.BadParameter(f"{puppet} is a {pup.kind} profile, not a puppet", param_hint="--puppet")
         summary = drive_profile(robot, puppet=pup, **kw)
+    summary["recording"] = str(record) if record is not None else None
     if sys.stderr.isatty():
         print(file=sys.stderr)
-    summary["recording"] = None
+    if record is not None and not as_json:
+        say(f"recorded {record}: open it in Foxglove (foxglove.dev, or the desktop app): 3D panel for the body "
+            f"(/robot/tf), Plot for /robot/goals and /robot/joints, Log for /supervisor/events; "
+            f"`marionette export {record} --out run.bvh` writes it as BVH")
     if as_json:
         print(json.dumps(summary))
     else:

@@ -45,7 +45,7 @@ def record_puppet(puppet: Profile, out: Path, *, duration: float, rate_hz: float
 
 def _choose(r: Recording, source: str | None) -> tuple[str, Track]:
     """The track to export: ``/NAME/joints`` (or, failing that, ``/NAME/goals``); the only one when not named."""
-    names = r.sources + [t.split("/")[1] for t in r.tracks if t.endswith("/goals")]
+    names = list(dict.fromkeys(r.sources + [t.split("/")[1] for t in r.tracks if t.endswith("/goals")]))
     if source is None:
         if len(names) != 1:
             raise RetargetError(f"{r.path}: say which motion to export with --source "

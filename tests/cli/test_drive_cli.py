@@ -50,3 +50,25 @@ def test_bad_drive_arguments_exit_2(cli, args, words):
 def test_a_puppet_profile_cannot_be_driven(cli):
     r = cli("drive", "profiles/sim_puppet_arm.toml", "--walk", "--sim")
     assert r.code == 2 and "drive a robot" in r.err
+
+
+def test_a_recorded_drive_replayed_sends_the_goals_it_recorded(cli, tmp_path):
+    import numpy as np
+
+    from retarget.record import read_recording
+
+    first, second = tmp_path / "walk.mcap", tmp_path / "again.mcap"
+    assert cli("drive", "profiles/sim_humanoid.toml", "--walk", "--duration", "3", "--sim", "--record", first,
+               "--json").code == 0
+    r = cli("drive", "profiles/sim_humanoid.toml", "--replay", first, "--sim", "--record", second, "--json")
+    assert r.code == 0, r.err
+    a, b = read_recording(first).goals("robot"), read_recording(second).goals("robot")
+    assert a.names == b.names and len(a.t) > 200
+    # the replay's goals at the first run's loop times: the same motion, not merely a similar one
+    diff = np.abs(np.stack([np.interp(a.t_loop, b.t_loop, b.values[:, k]) for k in range(len(b.names))], 1)
+                  - a.values)
+    assert np.median(diff) < 1e-3 and np.percentile(diff, 99) < 0.05 and np.ptp(a.values, axis=0).max() > 0.2
+    rec = read_recording(first)
+    assert {"/robot/body/ticks", "/robot/joints", "/robot/goals", "/robot/tf", "/supervisor/events"} <= set(rec.topics)
+    kinds = [e["kind"] if "kind" in e else e.get("message", "").split(":")[0] for e in rec.events]
+    assert "start" in kinds and "safe state" in kinds
