@@ -44,7 +44,7 @@ def _finite_floats_only() -> None:
 
 
 _finite_floats_only()
-COMMAND_MODULES = ("rig", "sim", "serial", "calibrate", "ik", "walk", "view", "puppet", "drive", "demo", "record",
+COMMAND_MODULES = ("rig", "sim", "serial", "can", "calibrate", "ik", "walk", "view", "puppet", "drive", "demo", "record",
                    "keyframes", "retarget")
 
 app = typer.Typer(name="marionette", no_args_is_help=True, add_completion=False, pretty_exceptions_enable=False,
