@@ -13,6 +13,7 @@ group in the profile's safe state.
 """
 from __future__ import annotations
 
+import sys
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 
@@ -168,10 +169,15 @@ class ActuatorGroup(ABC):
         self._signals.__enter__()
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, exc, tb):
         with sheltered():
             try:
                 self.safe()
+            except Exception as e:
+                if exc_type is None:
+                    raise
+                # the error that ended the run goes on (it says why); this one must still reach the user
+                print(f"marionette: on the way out: {e}", file=sys.stderr)
             finally:
                 try:
                     self.close()
