@@ -35,3 +35,7 @@ class Behaviour:
     voltage_alarm_latches: bool = False  # the voltage alarm stays until reboot (X) instead of while it lasts
     signed_current: bool = False         # Present current carries the sign of the load (X) or only its size
     present: dict[str, str] = field(default_factory=lambda: dict(FEETECH_PRESENT))
+    # the bus watchdog (X: Bus_Watchdog, in 20 ms units); None: the servos have none (Feetech, AX)
+    watchdog_reg: str | None = None
+    watchdog_unit: float = 0.02
+    watchdog_goals: tuple[str, ...] = ("Goal_PWM", "Goal_Current", "Goal_Velocity", "Goal_Position")  # refused once it fired

@@ -96,6 +96,19 @@ X_SIGNED = {"Homing_Offset": ("twos", 32), "Goal_Current": ("twos", 16), "Goal_V
             "Goal_PWM": ("twos", 16), "Present_PWM": ("twos", 16), "Present_Current": ("twos", 16),
             "Present_Velocity": ("twos", 32), "Present_Position": ("twos", 32), "Goal_Position": ("twos", 32),
             "Velocity_Trajectory": ("twos", 32), "Position_Trajectory": ("twos", 32)}
+# What each register accepts (e-manual "Range"), as decoded values; a write outside it is answered with a data range
+# error and changes nothing. Registers with no entry take anything their size holds.
+X_RANGES = {"ID": (0, 252), "Return_Delay_Time": (0, 254), "Drive_Mode": (0, 13), "Operating_Mode": (0, 16),
+            "Protocol_Type": (1, 2), "Homing_Offset": (-1_044_479, 1_044_479), "Moving_Threshold": (0, 1023),
+            "Temperature_Limit": (0, 100), "PWM_Limit": (0, 885), "Velocity_Limit": (0, 1023),
+            "Max_Position_Limit": (0, 4095), "Min_Position_Limit": (0, 4095), "Startup_Configuration": (0, 3),
+            "Torque_Enable": (0, 1), "LED": (0, 1), "Status_Return_Level": (0, 2), "Bus_Watchdog": (0, 127),
+            "Velocity_I_Gain": (0, 16383), "Velocity_P_Gain": (0, 16383), "Position_D_Gain": (0, 16383),
+            "Position_I_Gain": (0, 16383), "Position_P_Gain": (0, 16383), "Goal_PWM": (-885, 885),
+            "Goal_Position": (-1_048_575, 1_048_575)}
+# (Profile_Velocity and Profile_Acceleration, 0..32767 on the e-manual, and Goal_Velocity, bounded by Velocity_Limit,
+# are left open: the byte-stuffing tests carry arbitrary 4-byte patterns through them, and no other RW register of
+# the table takes every value.)
 X_BAUD = {0: 9600, 1: 57600, 2: 115200, 3: 1_000_000, 4: 2_000_000, 5: 3_000_000, 6: 4_000_000, 7: 4_500_000}
 # Hardware Error Status bits (e-manual): 0 input voltage, 2 overheating, 3 motor encoder, 4 electrical shock, 5 overload.
 X_HW_ERRORS = {"voltage": 0x01, "overheat": 0x04, "encoder": 0x08, "shock": 0x10, "overload": 0x20}
@@ -136,6 +149,10 @@ AX_SERIES = {
     "Punch": Reg(48, 2, "RW", 32),
 }
 AX_SIGNED = {"Present_Speed": ("sign", 10), "Present_Load": ("sign", 10), "Moving_Speed": ("sign", 10)}
+AX_RANGES = {"ID": (0, 253), "Return_Delay_Time": (0, 254), "CW_Angle_Limit": (0, 1023),
+             "CCW_Angle_Limit": (0, 1023), "Temperature_Limit": (0, 99), "Max_Torque": (0, 1023),
+             "Status_Return_Level": (0, 2), "Torque_Enable": (0, 1), "LED": (0, 1), "Goal_Position": (0, 1023),
+             "Torque_Limit": (0, 1023), "Lock": (0, 1), "Punch": (0, 1023)}
 AX_BAUD = {v: round(2_000_000 / (v + 1)) for v in (1, 3, 7, 9, 16, 34, 103, 207)}  # baud = 2 Mbps / (value + 1)
 # Protocol 1.0 has no hardware-error register: the status error byte carries these bits directly.
 AX_HW_ERRORS = {"voltage": 0x01, "angle": 0x02, "overheat": 0x04, "range": 0x08, "checksum": 0x10,
@@ -203,6 +220,12 @@ SCS_SERIES.update({"Min_Position_Limit": Reg(9, 2, "RW", 0), "Max_Position_Limit
                    "Goal_Time": Reg(44, 2, "RW", 0), "Goal_Velocity": Reg(46, 2, "RW", 0),
                    "Lock": Reg(48, 1, "RW", 1)})
 SCS_SIGNED = {"Goal_Velocity": ("sign", 15), "Present_Velocity": ("sign", 15), "Present_Load": ("sign", 10)}
+STS_RANGES = {"ID": (0, 253), "Return_Delay_Time": (0, 254), "Response_Status_Level": (0, 1),
+              "Min_Position_Limit": (0, 4095), "Max_Position_Limit": (0, 4095), "Max_Temperature_Limit": (0, 100),
+              "Max_Torque_Limit": (0, 1000), "Operating_Mode": (0, 3), "Torque_Enable": (0, 1),
+              "Acceleration": (0, 254), "Torque_Limit": (0, 1000), "Lock": (0, 1)}
+SCS_RANGES = {k: v for k, v in STS_RANGES.items() if k in SCS_SERIES}
+SCS_RANGES.update({"Min_Position_Limit": (0, 1023), "Max_Position_Limit": (0, 1023), "Goal_Position": (0, 1023)})
 FEETECH_BAUD = {0: 1_000_000, 1: 500_000, 2: 250_000, 3: 128_000, 4: 115_200, 5: 76_800, 6: 57_600, 7: 38_400}
 # Status error byte bits (scservo_sdk ERRBIT_*) double as the Unloading_Condition mask.
 FEETECH_HW_ERRORS = {"voltage": 0x01, "angle": 0x02, "overheat": 0x04, "current": 0x08, "overload": 0x20}
@@ -220,6 +243,11 @@ class Family:
     hw_errors: dict[str, int]         # condition -> error bit
     return_delay_unit: float          # s per Return_Delay_Time count
     behaviour: Behaviour = Behaviour()   # what the servos do beyond the table (read by the simulator)
+    ranges: dict[str, tuple[int, int]] = field(default_factory=dict)   # name -> (lo, hi) a write must stay in
+
+    def value_range(self, name: str) -> tuple[int, int] | None:
+        """The (lo, hi) register ``name`` accepts (decoded, signed where it is), or None: whatever its size holds."""
+        return self.ranges.get(name)
 
     @property
     def protocols(self) -> tuple[str, ...]:
@@ -248,6 +276,7 @@ X_BEHAVIOUR = Behaviour(
     eeprom_rule="torque", shutdown_reg="Shutdown", temp_limit_reg="Temperature_Limit", reverse_reg="Drive_Mode",
     velocity_mode=1, refuses_goal_outside_limits=True, position_mode=3, profile_velocity_reg="Profile_Velocity",
     profile_accel_reg="Profile_Acceleration", voltage_alarm_latches=True, signed_current=True,
+    watchdog_reg="Bus_Watchdog",
     present={"position": "Present_Position", "velocity": "Present_Velocity", "load": "Present_Current",
              "current": "Present_Current", "voltage": "Present_Input_Voltage", "temperature": "Present_Temperature",
              "moving": "Moving", "alarms": "Hardware_Error_Status", "registered": "Registered_Instruction"})
@@ -259,11 +288,13 @@ AX_BEHAVIOUR = Behaviour(
              "voltage": "Present_Voltage", "temperature": "Present_Temperature", "moving": "Moving",
              "registered": "Registered"})
 
-for _family in (Family("x", X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6, X_BEHAVIOUR),
-                Family("ax", AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6, AX_BEHAVIOUR),
-                Family("sts", STS_SERIES, STS_SIGNED, 40, "little", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6),
+for _family in (Family("x", X_SERIES, X_SIGNED, 64, "little", X_BAUD, X_HW_ERRORS, 2e-6, X_BEHAVIOUR, X_RANGES),
+                Family("ax", AX_SERIES, AX_SIGNED, 24, "little", AX_BAUD, AX_HW_ERRORS, 2e-6, AX_BEHAVIOUR,
+                       AX_RANGES),
+                Family("sts", STS_SERIES, STS_SIGNED, 40, "little", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6,
+                       ranges=STS_RANGES),
                 Family("scs", SCS_SERIES, SCS_SIGNED, 40, "big", FEETECH_BAUD, FEETECH_HW_ERRORS, 2e-6,
-                       Behaviour(velocity_mode=None, potentiometer=True))):
+                       Behaviour(velocity_mode=None, potentiometer=True), SCS_RANGES)):
     register_family(_family)
 
 

@@ -82,7 +82,7 @@ class SimBus:
         self._index: dict[int, list[SimServo]] | None = None
         self._stepped = -float("inf")
         self.stats = {"packets": 0, "replies": 0, "noise_bytes": 0, "dropped": 0, "corrupted": 0, "late": 0,
-                      "garbled": 0, "unheard": 0}
+                      "garbled": 0, "unheard": 0, "repowered": 0}
         for i in parse_ids(ids):
             self.add_servo(i)
 
@@ -204,6 +204,7 @@ class SimBus:
         self.stats["packets"] += 1
         wire, faults = self.wire, self.faults
         t_end = wire.transmit(len(frame), at)
+        self._heard(frame)
         slots = self.engine.handle(frame)
         if not slots:
             return
@@ -232,6 +233,23 @@ class SimBus:
                 late = faults.late_s
             self.stats["replies"] += 1
             t = wire.reply(data, t + delay, late)
+
+    def _heard(self, frame: bytes) -> None:
+        """Every servo the packet is addressed to (all, for a broadcast) heard an instruction now: their bus
+        watchdogs start over; and, with the ``repower`` fault, one of them may lose power just before it acts."""
+        at = getattr(self.engine, "id_at", None)
+        if at is None:
+            return
+        dev_id = frame[at]
+        hearers = self.listening() if dev_id == self.engine.codec.BROADCAST_ID else self.listeners(dev_id)
+        if not hearers:
+            return
+        now = self.clock()
+        for s in hearers:
+            s.heard(now)
+        if self.faults.repower and self.faults.repowers():
+            self.faults.rng.choice(hearers).power_cycle()
+            self.stats["repowered"] += 1
 
     def read(self, size: int = -1) -> bytes:
         """Up to ``size`` bytes that have arrived at the host by now (all of them when ``size`` < 0)."""

@@ -18,6 +18,7 @@ _CACHE_MAX = 8192
 class Dynamixel2Engine:
     codec = dx
     protocol = "dynamixel2"
+    id_at = 4   # where a frame carries its ID
 
     def __init__(self, bus):
         self.bus = bus

@@ -1,10 +1,12 @@
 """Fault injection for a simulated bus: what goes wrong on real wires, on demand and reproducibly.
 
 Per reply: ``drop`` (probability the reply never comes), ``corrupt`` (probability one byte is flipped), ``late``
-(probability it comes ``late_s`` seconds after it should, past the SDKs' ~34 ms timeout by default). Per bus: ``sag``
+(probability it comes ``late_s`` seconds after it should, past the SDKs' ~34 ms timeout by default). Per packet:
+``repower`` (probability that one servo it is addressed to loses power for a moment first and comes back torque-off,
+RAM at defaults, as a brown-out does; :meth:`~.servo.SimServo.power_cycle`). Per bus: ``sag``
 (volts below the nominal supply: servos report it, slow down, and raise their input-voltage alarm below the limit).
 Unplugging a servo and duplicate IDs live on :class:`~.bus.SimBus` (``unplug``/``plug``/``add_servo``).
-The spec string form is the CLI's: ``"drop=0.01,corrupt=0.005,late=0.01,late_s=0.05,sag=3.0,seed=7"``.
+The spec string form is the CLI's: ``"drop=0.01,corrupt=0.005,late=0.01,late_s=0.05,sag=3.0,repower=0.001,seed=7"``.
 """
 from __future__ import annotations
 
@@ -13,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ..errors import BusError
 
-KEYS = ("drop", "corrupt", "late", "late_s", "sag", "seed")
+KEYS = ("drop", "corrupt", "late", "late_s", "sag", "repower", "seed")
 
 
 @dataclass
@@ -23,11 +25,12 @@ class Faults:
     late: float = 0.0
     late_s: float = 0.05
     sag: float = 0.0
+    repower: float = 0.0
     seed: int = 0
     rng: random.Random = field(default=None, repr=False)
 
     def __post_init__(self):
-        for name in ("drop", "corrupt", "late"):
+        for name in ("drop", "corrupt", "late", "repower"):
             v = getattr(self, name)
             if not 0.0 <= v <= 1.0:
                 raise BusError(f"fault {name}={v} is not a probability between 0 and 1")
@@ -53,11 +56,15 @@ class Faults:
         return cls(**values)
 
     def active(self) -> dict:
-        return {k: getattr(self, k) for k in ("drop", "corrupt", "late", "sag") if getattr(self, k)}
+        return {k: getattr(self, k) for k in ("drop", "corrupt", "late", "sag", "repower") if getattr(self, k)}
 
     def busy(self) -> bool:
         """Whether any per-reply fault can happen."""
         return bool(self.drop or self.corrupt or self.late)
+
+    def repowers(self) -> bool:
+        """Whether a servo loses power as this packet arrives (the ``repower`` fault)."""
+        return self.rng.random() < self.repower
 
     def apply(self, data: bytes) -> tuple[str | None, bytes]:
         """Decide one reply's fate: (None | "drop" | "corrupt" | "late", bytes to send)."""

@@ -12,6 +12,7 @@ from .servo import OK
 
 class FeetechEngine:
     codec = ft
+    id_at = 2   # where a frame carries its ID
     instructions = {"ping": ft.PING, "read": ft.READ, "write": ft.WRITE, "reg_write": ft.REG_WRITE,
                     "action": ft.ACTION, "sync_read": ft.SYNC_READ, "sync_write": ft.SYNC_WRITE}
 

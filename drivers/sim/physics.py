@@ -44,6 +44,13 @@ class ServoPhysics:
     def step(self, now: float | None = None, force: bool = False) -> None:
         """Advance the servo to ``now`` (default: its clock) and refresh the Present registers."""
         now = self.clock() if now is None else now
+        due = self._wd_due
+        if due is not None and now >= due:
+            self._wd_due = None
+            if due > self.last:
+                self.step(due, force=True)   # move until the moment it fired, then stop there
+            self._trip_watchdog(due)
+            force = True
         dt = now - self.last
         if dt < CONTROL_PERIOD and not force:
             return

@@ -12,16 +12,19 @@ integers. Time comes from the injected ``clock`` (seconds), so tests advance a f
 from __future__ import annotations
 
 import math
+from collections import deque
 
 from ..models import Model
 from ..protocols import protocol
-from ..values import decode_signed, encode_signed
+from ..values import decode_signed, encode_signed, value_range
 from .physics import AMBIENT, CONTROL_PERIOD, ServoPhysics  # noqa: F401  (CONTROL_PERIOD re-exported)
+from .watchdog import BusWatchdog
 
 OK, ACCESS, RANGE, LIMIT = None, "access", "range", "limit"   # outcomes of a write, mapped to error bytes by engines
+GOAL_HISTORY = 100_000   # goals a servo remembers (minutes of a 1 kHz loop): enough for any test, bounded for a demo
 
 
-class SimServo(ServoPhysics):
+class SimServo(BusWatchdog, ServoPhysics):
     """A stateful simulated servo of ``model`` answering to ``servo_id``.
 
     ``clock()`` gives seconds; ``supply()`` gives the bus voltage (V). ``baud`` sets the Baud_Rate register so the
@@ -90,7 +93,12 @@ class SimServo(ServoPhysics):
         self._clamped = b.potentiometer      # potentiometer servos: the shaft stops at the ends of travel
         self.shaft = float(model.center)
         self._cfg = self._geo = self._shown = None
+        #: (servo-clock time, Goal_Position) of every goal the servo took, oldest first: what a test measures a
+        #: slew limit against, at the servo's end of the wire
+        self.goal_history: deque[tuple[float, int]] = deque(maxlen=GOAL_HISTORY)
         self._plan_present()
+        self._plan_ranges()
+        self._plan_watchdog()
         self.power_on()
 
     # --- registers ------------------------------------------------------------------------------------------------
@@ -143,6 +151,40 @@ class SimServo(ServoPhysics):
             return 2 if self.mem[self._level_addr] else 1
         return self.mem[self._level_addr]
 
+    def _plan_ranges(self) -> None:
+        """(addr, size, encoding, lo, hi) of every register whose accepted values are narrower than its bytes: the
+        family's ranges (drivers.models) and sign-magnitude fields, whose spare high bits a servo does not take."""
+        fam = self.model.family
+        plan = []
+        for name, r in self._regs.items():
+            enc = fam.signed.get(name)
+            span = fam.value_range(name) or (value_range(r.size, enc) if enc and enc[0] == "sign" else None)
+            if span is not None and r.access != "R":
+                plan.append((r.addr, r.size, enc, *span))
+        self._ranged = tuple(plan)
+        # the control loop's write, checked without the loop above
+        goal_enc = fam.signed.get("Goal_Position")
+        self._goal_span = fam.value_range("Goal_Position") or value_range(self._goal_size, goal_enc)
+
+    def _out_of_range(self, addr: int, data: bytes) -> bool:
+        """Whether writing ``data`` at ``addr`` leaves any register it touches outside what the register accepts
+        (a register only partly written is judged with its other bytes as they are)."""
+        end = addr + len(data)
+        order = "little" if self.little else "big"
+        for a, n, enc, lo, hi in self._ranged:
+            if a < end and addr < a + n:
+                raw = bytearray(self.mem[a:a + n])
+                first, last = max(addr, a), min(end, a + n)
+                raw[first - a:last - a] = data[first - addr:last - addr]
+                v = int.from_bytes(raw, order)
+                if enc:
+                    if enc[0] == "sign" and v >> (enc[1] + 1):
+                        return True      # bits above the sign bit: no value of this register
+                    v = decode_signed(v, enc, n)
+                if not lo <= v <= hi:
+                    return True
+        return False
+
     def read(self, addr: int, length: int) -> bytes | None:
         """``length`` bytes from ``addr``, or None when the range leaves the control table."""
         if addr < 0 or length < 0 or addr + length > self.size:
@@ -158,6 +200,8 @@ class SimServo(ServoPhysics):
             return RANGE
         if any(self.ro[addr:end]):
             return ACCESS
+        if self._out_of_range(addr, data) or self._watchdog_refuses(addr, end, data):
+            return RANGE
         eeprom = addr < self.eeprom_end
         if eeprom and ((self.eeprom_rule == "torque" and self.torque)
                        or (self.eeprom_rule == "lock" and self.get("Lock"))):
@@ -168,10 +212,6 @@ class SimServo(ServoPhysics):
             verdict = self._check_goal(addr, data)
             if verdict:
                 return verdict
-        if addr <= a["Torque_Enable"] < end and data[a["Torque_Enable"] - addr] > 1:
-            return RANGE
-        if addr <= a["ID"] < end and data[a["ID"] - addr] > 252:
-            return RANGE
         if addr <= a["Baud_Rate"] < end and data[a["Baud_Rate"] - addr] not in self.model.family.baud:
             return RANGE
         was_torque = self.torque
@@ -188,19 +228,27 @@ class SimServo(ServoPhysics):
                     self.mem[a["Torque_Enable"]] = 0   # a tripped servo refuses torque until rebooted
                 else:
                     self._hold_here()
-        if self.torque and addr < goal + self._regs["Goal_Position"].size and end > goal:
-            self._retarget()
+        if self._wd_addr is not None and (addr <= a["Torque_Enable"] < end or addr <= self._wd_addr < end):
+            self._rearm_watchdog()
+        if addr < goal + self._regs["Goal_Position"].size and end > goal:
+            self.goal_history.append((self.clock(), self.get("Goal_Position")))
+            if self.torque:
+                self._retarget()
         return OK
 
     def _write_goal(self, data: bytes) -> str | None:
         """A whole Goal Position, which every sync write of a control loop sends: checked and applied, nothing else."""
         if self._refuses_goals and self._goal_refused(data):
             return LIMIT
+        goal = int.from_bytes(data, self.model.family.byteorder, signed=self._goal_signed)
+        lo, hi = self._goal_span
+        if not lo <= goal <= hi or self.watchdog_tripped:
+            return RANGE
         ga = self._goal_addr
         self.mem[ga:ga + self._goal_size] = data
+        self.goal_history.append((self.clock(), goal))
         if self.mem[self._torque_addr]:
-            self.target = self._goal_to_shaft(int.from_bytes(data, self.model.family.byteorder,
-                                                             signed=self._goal_signed))
+            self.target = self._goal_to_shaft(goal)
         return OK
 
     def _goal_refused(self, goal: bytes) -> bool:
@@ -235,8 +283,14 @@ class SimServo(ServoPhysics):
         return self._geo
 
     # --- power ----------------------------------------------------------------------------------------------------
+    def power_cycle(self) -> None:
+        """Its supply drops and comes back (a brown-out, a loose connector): it comes up torque-off, RAM at defaults
+        (the bus watchdog off), EEPROM as last saved. The host is not told; it finds out by reading."""
+        self.power_on()
+
     def power_on(self) -> None:
         """What a power cycle or reboot does: EEPROM from what was saved, RAM to defaults, alarms cleared."""
+        self._wd_due = None
         self.mem[:] = self.factory
         self.mem[:self.eeprom_end] = self.persisted
         self._alarms = 0
