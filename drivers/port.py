@@ -15,6 +15,10 @@ except ImportError:   # not POSIX: ports go through pyserial for everything
 
 from .errors import PortError
 
+#: what the port layer raises when the device goes away mid-use: pyserial's errors, the OS's, and termios.error,
+#: which is no OSError (a pty whose simulator stopped, an adapter pulled out, fails tcflush with it)
+PORT_FAILURES = (serial.SerialException, OSError) + ((termios.error,) if termios is not None else ())
+
 
 def open_serial(port: str, baud: int) -> serial.SerialBase:
     """pyserial port for a device/pty path or a URL (``sim://``, ``socket://``, ``loop://``); errors say what to check."""
@@ -37,6 +41,8 @@ def open_serial(port: str, baud: int) -> serial.SerialBase:
 
 def port_error(port: str, e: Exception) -> PortError:
     code = getattr(e, "errno", None)
+    if code is None and termios is not None and isinstance(e, termios.error) and e.args:
+        code = e.args[0]      # termios.error carries (errno, text) as its args only
     text = str(e)
     if code == errno.ENOENT or "No such file" in text:
         return PortError(f"no such port {port}: is the adapter plugged in? (ls /dev/ttyUSB* /dev/ttyACM*)")
@@ -46,7 +52,7 @@ def port_error(port: str, e: Exception) -> PortError:
     if code in (errno.EBUSY, errno.EAGAIN) or "exclusively lock" in text or "busy" in text.lower():
         return PortError(f"port {port} is busy: another program (another marionette, LeRobot, Dynamixel Wizard) "
                          "has it open; close that first")
-    if code == errno.EIO:
+    if code == errno.EIO or "Input/output error" in text or "device disconnected" in text:
         return PortError(f"lost {port} (I/O error): the adapter was unplugged or the simulator stopped")
     return PortError(f"cannot open {port}: {text}")
 

@@ -17,7 +17,7 @@ from .bus import Bus
 from .codec.group import SyncRead, SyncWrite
 from .errors import BusError, NoReply, PortError
 from .models import Reg
-from .port import port_error, sdk_port_class
+from .port import PORT_FAILURES, port_error, sdk_port_class
 from .values import decode, value_dtype, value_format
 
 
@@ -186,7 +186,7 @@ class SdkBus(Bus):
                 values = plan.values(buf)
                 if values is None:
                     got = self.collect(ids, {i: r.size for i in ids}, buf)
-            except (serial.SerialException, OSError) as e:
+            except PORT_FAILURES as e:
                 raise port_error(self.port, e) from None
         if values is None:
             raw = self.assemble(ids, got, r.size, f"sync read of {self.name_at(r.addr)}")
@@ -211,7 +211,7 @@ class SdkBus(Bus):
                 h = self.h
                 h.clearPort()
                 written = h.writePort(pkt)
-            except (serial.SerialException, OSError) as e:
+            except PORT_FAILURES as e:
                 raise port_error(self.port, e) from None
         if written != len(pkt):
             raise self.comm_fail(self.sdk.COMM_TX_FAIL, ids[0], f"sync write of {self.name_at(r.addr)}")
@@ -304,7 +304,7 @@ class _Txn:
         if self.g is not None:
             self.g.release()
         self.bus.lock.release()
-        if et is not None and issubclass(et, (serial.SerialException, OSError)) and not isinstance(e, BusError):
+        if et is not None and issubclass(et, PORT_FAILURES) and not isinstance(e, BusError):
             raise port_error(self.bus.port, e) from None
         return False
 

@@ -52,6 +52,23 @@ def parse_ids(text: str) -> list[int]:
 
 
 _SAID: set[str] = set()
+BROADCAST_ID = 254   # every protocol here: a packet to it reaches every servo on the bus
+
+
+def _servo_id(id: int, broadcast: bool = False) -> int:
+    """The ID a read or write goes to; one-line errors (before anything is sent) for IDs no servo can have, and for
+    the broadcast ID unless it was asked for by name."""
+    if broadcast:
+        if id != BROADCAST_ID:
+            raise BusError(f"--broadcast writes to every servo at ID {BROADCAST_ID}; leave the ID {id} out or drop "
+                           "--broadcast; nothing was sent")
+        return id
+    if id == BROADCAST_ID:
+        raise BusError(f"ID {BROADCAST_ID} is the broadcast ID: every servo on the bus would take this; pass "
+                       "--broadcast if that is what you mean; nothing was sent")
+    if not 0 <= id <= 252:
+        raise BusError(f"servo IDs are 0..252, got {id}; nothing was sent")
+    return id
 
 
 def _open(port: str, protocol: str, baud: int) -> Bus:
@@ -97,7 +114,9 @@ def scan(port: str = typer.Option(..., "--port", help="Device path, pty path or 
          all_bauds: bool = typer.Option(False, "--all-bauds", help="Try every baud rate the servos can be set to"),
          ids: str = typer.Option("0-252", "--ids", help="IDs to ping, e.g. 1-20 or 1,3,5"),
          as_json: bool = typer.Option(False, "--json", help="Print a JSON list")):
-    """Ping every ID and list the servos that answer: id, model, model number."""
+    """Ping every ID and list the servos that answer: id, model, model number.
+
+    Exit status 0 when a servo answered, 1 when none did (the message says what to check), 2 on an error."""
     protocol = _protocol(protocol)
     id_list = parse_ids(ids)
     rows = []
@@ -115,6 +134,7 @@ def scan(port: str = typer.Option(..., "--port", help="Device path, pty path or 
     if not rows:
         print(f"marionette: no servo answered on {port} ({protocol}"
               f"{'' if all_bauds else f', {baud} baud'}): {_hint(port, protocol, baud, id_list)}", file=sys.stderr)
+        raise typer.Exit(1)   # a script can tell an empty bus from a found one
 
 
 @servo_app.command("read")
@@ -125,6 +145,7 @@ def servo_read(port: str = typer.Argument(..., help="Device path, pty path or si
                baud: int = typer.Option(1_000_000, "--baud"),
                as_json: bool = typer.Option(False, "--json")):
     """Print one register of one servo (signed registers come back signed)."""
+    _servo_id(id)
     with _open(port, _protocol(protocol), baud) as bus:
         name, _ = bus.reg(register)
         value = bus.read(id, name)
@@ -137,10 +158,21 @@ def servo_write(port: str = typer.Argument(..., help="Device path, pty path or s
                 register: str = typer.Argument(..., help="Register name, e.g. Goal_Position"),
                 value: int = typer.Argument(..., help="Raw register value"),
                 protocol: str = typer.Option(..., "--protocol", help=PROTOCOL_HELP),
-                baud: int = typer.Option(1_000_000, "--baud")):
-    """Write one register of one servo; a goal outside the servo's own position limits is refused before sending."""
+                baud: int = typer.Option(1_000_000, "--baud"),
+                broadcast: bool = typer.Option(False, "--broadcast",
+                                               help=f"Write to every servo at once (ID {BROADCAST_ID})")):
+    """Write one register of one servo (IDs 0..252; every servo at once only with --broadcast and ID 254); a goal
+    outside the servo's own position limits is refused before sending."""
+    _servo_id(id, broadcast)
     with _open(port, _protocol(protocol), baud) as bus:
         name, _ = bus.reg(register)
+        if name == "Goal_Position" and broadcast:
+            raise BusError("a broadcast Goal_Position cannot be checked against each servo's limits: write each "
+                           "servo's goal by its ID; nothing was sent")
+        span = bus.family.value_range(name)
+        if span is not None and not span[0] <= value <= span[1]:
+            raise BusError(f"{name} takes {span[0]}..{span[1]} on {bus.family.name.upper()}-series servos, got "
+                           f"{value}; nothing was sent")
         if name == "Goal_Position":
             t = bus.family.table
             lo_name, hi_name = ("Min_Position_Limit", "Max_Position_Limit") if "Min_Position_Limit" in t else \

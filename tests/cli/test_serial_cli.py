@@ -35,7 +35,7 @@ def test_scan_json_lists_id_model_and_number(cli, url):
 
 def test_scan_with_the_wrong_protocol_or_baud_says_what_to_use(cli, url):
     r = cli("scan", "--port", url, "--protocol", "dynamixel1", "--ids", "1-3", "--json")
-    assert r.code == 0 and r.json() == []
+    assert r.code == 1 and r.json() == []       # nothing answered: exit 1, with the advice below
     assert "answer dynamixel2, not dynamixel1: use --protocol dynamixel2" in r.err
     r = cli("scan", "--port", url, "--protocol", "dynamixel2", "--baud", "57600", "--ids", "1-3", "--json")
     assert r.json() == [] and "answer at 1000000 baud: use --baud 1000000" in r.err
@@ -268,3 +268,27 @@ def test_a_slow_usb_latency_timer_is_explained_once_on_stderr(cli, monkeypatch, 
     assert [row["id"] for row in r.json()] == [1, 2]
     notes = [line for line in r.err.splitlines() if line.startswith("note:")]
     assert len(notes) == 1 and "latency timer is 16 ms" in notes[0] and "echo 1 | sudo tee" in notes[0]
+
+
+def test_the_broadcast_id_needs_broadcast_and_impossible_ids_are_one_line_errors(cli, url):
+    sim = bus_for_url(url)
+    before = sim.stats["packets"]
+    r = cli("servo", "write", url, "254", "Torque_Enable", "1", "--protocol", "dynamixel2")
+    assert r.code == 2 and "ID 254 is the broadcast ID" in r.err and "--broadcast" in r.err
+    assert len(r.err.strip().splitlines()) == 1
+    for verb in (("write", "Torque_Enable", "1"), ("read", "Present_Position")):
+        r = cli("servo", verb[0], url, "300", *verb[1:], "--protocol", "dynamixel2")
+        assert r.code == 2 and "servo IDs are 0..252, got 300" in r.err and len(r.err.strip().splitlines()) == 1
+    r = cli("servo", "write", url, "3", "Homing_Offset", "2147483647", "--protocol", "dynamixel2")
+    assert r.code == 2 and "Homing_Offset takes -1044479..1044479" in r.err
+    assert sim.stats["packets"] == before                      # none of that reached the wire
+    assert not any(s.torque for s in sim.servos)
+    r = cli("servo", "write", url, "254", "Torque_Enable", "1", "--protocol", "dynamixel2", "--broadcast")
+    assert r.code == 0, r.err
+    assert all(s.torque for s in sim.servos)
+
+
+def test_scan_exits_1_when_nothing_answers_and_0_when_servos_do(cli, url):
+    r = cli("scan", "--port", url, "--protocol", "dynamixel2", "--ids", "30-40")
+    assert r.code == 1 and "no servo answered" in r.err
+    assert cli("scan", "--port", url, "--protocol", "dynamixel2", "--ids", "1-3").code == 0
