@@ -80,7 +80,7 @@ class PtyEndpoint:
             while not stop.is_set() and not self._stop.is_set():
                 out = bus.read_whole()
                 if out:
-                    self._send(out)
+                    self._send(out, stop)
                 due = bus.train_due()
                 timeout = 0.2 if due is None else max(0.0, due - wire_clock() - DELIVER_SPIN_S)
                 try:
@@ -108,16 +108,24 @@ class PtyEndpoint:
                         pass
                     out = bus.read_whole()
                     if out:           # at once: the top of the loop would cost the reply a few more us
-                        self._send(out)
+                        self._send(out, stop)
 
-    def _send(self, out: bytes) -> None:
+    def _send(self, out: bytes, stop: threading.Event | None = None) -> None:
+        """Write replies to the host; a host that never reads fills the pty, and then this waits for room, but
+        never past a stop (SIGINT/SIGTERM in ``marionette sim serial``): what is left is dropped, as a wire's
+        replies are when nobody listens."""
         master = self.master
-        while out:
+        stop = stop or self._stop
+        while out and not (stop.is_set() or self._stop.is_set()):
             try:
                 n = os.write(master, out)
             except BlockingIOError:
-                select.select([], [master], [], 0.05)
+                select.select([self._wake_r], [master], [], 0.05)
                 continue
+            except OSError as e:
+                if e.errno == errno.EIO:   # the host closed the port mid-reply: those bytes have nowhere to go
+                    return
+                raise
             out = out[n:]
 
     def stop(self) -> None:

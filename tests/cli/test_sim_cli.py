@@ -84,3 +84,41 @@ def test_bad_input_is_one_line_and_exit_2(cli, args, message):
     r = cli("sim", "serial", *args)
     assert r.code == 2 and r.out == ""
     assert message in r.err and len(r.err.strip().splitlines()) == 1
+
+
+def test_sigint_stops_the_simulator_even_when_its_client_never_reads():
+    """A client that only writes fills the pty with unread replies: the simulator blocks sending them, and still
+    stops on SIGINT and prints its summary."""
+    import errno
+    import tty
+
+    from drivers.codec import dynamixel2 as dx
+    p, info = start("--protocol", "dynamixel2", "--ids", "1-20")
+    fd = os.open(info["port"], os.O_RDWR | os.O_NOCTTY | os.O_NONBLOCK)
+    try:
+        tty.setraw(fd)
+        request = dx.sync_read(132, 4, range(1, 21))         # 300 bytes of replies each
+        quiet = 0
+        for _ in range(100_000):
+            try:
+                os.write(fd, request)
+                quiet = 0
+            except OSError as e:
+                if e.errno != errno.EAGAIN:
+                    raise
+                # the port takes no more; once it stays full the simulator has stopped reading (it is blocked
+                # sending replies nobody reads): that is the state SIGINT has to get it out of
+                if not select.select([], [fd], [], 1.0)[1]:
+                    quiet += 1
+                    if quiet == 3:
+                        break
+        assert quiet == 3
+        code, out, err = finish(p)
+    finally:
+        os.close(fd)
+        if p.poll() is None:
+            p.kill()
+            p.communicate(timeout=30)
+    assert code == 0, err
+    summary = json.loads(out.strip().splitlines()[-1])
+    assert summary["packets"] > 0 and summary["replies"] > 0
