@@ -15,6 +15,12 @@ except ImportError:   # not POSIX: ports go through pyserial for everything
 
 from .errors import PortError
 
+#: ms a servo may wait before it answers: Return_Delay_Time's largest setting (254 x 2 us, Dynamixel and Feetech)
+MAX_RETURN_DELAY_MS = 0.508
+#: bytes a reply may have beyond the length an SDK waits for: it asks for 11 on every Dynamixel 2.0 status packet
+#: (a ping's carries 3 more) and byte stuffing can add one per 3 bytes of a long one
+REPLY_SLACK_BYTES = 8
+
 #: what the port layer raises when the device goes away mid-use: pyserial's errors, the OS's, and termios.error,
 #: which is no OSError (a pty whose simulator stopped, an adapter pulled out, fails tcflush with it)
 PORT_FAILURES = (serial.SerialException, OSError) + ((termios.error,) if termios is not None else ())
@@ -67,6 +73,7 @@ def sdk_port_class(base: type) -> type:
 
     class Port(base):
         latency_ms = 16.0  # the FTDI default latency timer; the SDK allows twice this for every reply
+        _sent = 0          # bytes of the last request: they are still on the wire when the wait starts
 
         def setupPort(self, cflag_baud):
             if self.is_open:
@@ -90,8 +97,13 @@ def sdk_port_class(base: type) -> type:
                 termios.tcflush(self._fd, termios.TCIFLUSH)   # what pyserial's reset_input_buffer does
 
         def setPacketTimeout(self, packet_length):
+            # The SDKs allow the reply's wire time and twice the latency timer. The wait starts when the request
+            # has been handed to the OS, not when it has left the wire, and the servo waits its return delay before
+            # answering: at a low baud those alone outlast that allowance (a 9600-baud ping needs 26 ms of wire,
+            # the SDK allowed 17.5 with a 2 ms latency), and a reply cut off at the deadline read as a garbled one.
             self.packet_start_time = self.getCurrentTime()
-            self.packet_timeout = self.tx_time_per_byte * packet_length + self.latency_ms * 2.0 + 2.0
+            wire = self.tx_time_per_byte * (self._sent + packet_length + REPLY_SLACK_BYTES)
+            self.packet_timeout = wire + MAX_RETURN_DELAY_MS + self.latency_ms * 2.0 + 2.0
 
         def readPort(self, length):
             # The SDKs poll readPort with timeout=0 in a tight loop (100 % of a core while waiting). Sleeping in
@@ -119,6 +131,7 @@ def sdk_port_class(base: type) -> type:
             return data
 
         def writePort(self, packet):
+            self._sent = len(packet)
             fd = self._fd
             if fd is None:
                 return self.ser.write(packet)
