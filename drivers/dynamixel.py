@@ -6,8 +6,9 @@ from typing import Sequence
 import dynamixel_sdk as dxl
 import numpy as np
 
+from .codec import dynamixel1 as dx1
 from .codec import dynamixel2 as dx2
-from .errors import ServoError
+from .errors import NoReply, ServoError
 from .models import Reg
 from .sdkbus import SdkBus
 from .values import decode
@@ -28,6 +29,8 @@ class Dynamixel2Bus(SdkBus):
     protocol = "dynamixel2"
     sdk = dxl
     pkt_id, pkt_error, pkt_data = 4, 8, 9
+    status_size = 11
+    codec = dx2
 
     group_frame = "dynamixel2"
     TX_MAX = 1024   # dynamixel_sdk's Protocol 2.0 TXPACKET_MAX_LEN
@@ -38,6 +41,10 @@ class Dynamixel2Bus(SdkBus):
 
     def rx_packet(self, port):
         return self.ph.rxPacket(port, False)
+
+    def reply_size(self, pkt) -> int:
+        # the SDK unstuffs a packet in place and rewrites LEN, leaving the list its stuffed length
+        return (pkt[5] | pkt[6] << 8) - 4
 
     def sync_read_tx(self, ids, addr, size) -> int:
         return self.ph.syncReadTx(self.h, addr, size, list(ids), len(ids), False)
@@ -77,6 +84,7 @@ class Dynamixel2Bus(SdkBus):
         for i, _, r in regs:
             param += [i, r.addr & 0xFF, r.addr >> 8, r.size & 0xFF, r.size >> 8]
         with self._txn():
+            self.flush_input([(i, r.size) for i, _, r in regs])
             result = self.ph.bulkReadTx(self.h, param, len(param), False)
             if result != dxl.COMM_SUCCESS:
                 raise self.comm_fail(result, ids[0], "bulk read")
@@ -94,6 +102,7 @@ class Dynamixel1Bus(SdkBus):
     protocol = "dynamixel1"
     sdk = dxl
     pkt_id, pkt_error, pkt_data = 2, 4, 5
+    codec = dx1
 
     def packet_handler(self):
         return dxl.PacketHandler(1.0)
@@ -111,9 +120,8 @@ class Dynamixel1Bus(SdkBus):
     def sync_read_bytes(self, ids, addr, size) -> np.ndarray:
         got = {}
         for i in ids:
-            with self._txn():
-                data, result, error = self.ph.readTxRx(self.h, int(i), addr, size)
-            if result == dxl.COMM_SUCCESS:
-                self.status(i, error, f"read of {self.name_at(addr)}")
-                got[i] = bytes(data)
+            try:
+                got[i] = self.read_bytes(i, addr, size)
+            except NoReply:
+                continue   # named below, with the others that did not answer
         return self.assemble(ids, got, size, f"group read of {self.name_at(addr)}")

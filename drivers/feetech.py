@@ -9,6 +9,7 @@ from __future__ import annotations
 import scservo_sdk as scs
 from scservo_sdk import scservo_def
 
+from .codec import feetech as ft
 from .sdkbus import FEETECH_GLOBAL, SdkBus
 
 ALARM_BITS = {0x01: "input voltage", 0x02: "angle", 0x04: "overheating", 0x08: "overcurrent", 0x20: "overload"}
@@ -24,6 +25,7 @@ class FeetechBus(SdkBus):
     end = 0  # scservo_sdk protocol_end: 0 little-endian, 1 big-endian
 
     group_frame = "feetech"
+    codec = ft
 
     def packet_handler(self):
         with FEETECH_GLOBAL:

@@ -96,6 +96,21 @@ def sdk_port_class(base: type) -> type:
             else:
                 termios.tcflush(self._fd, termios.TCIFLUSH)   # what pyserial's reset_input_buffer does
 
+        def takeAvailable(self) -> bytes:
+            """Whatever has arrived, without waiting (the bus reads it to see which late replies came)."""
+            fd = self._fd
+            if fd is None:
+                return self.ser.read(self.ser.in_waiting)
+            out = b""
+            while True:
+                try:
+                    more = os.read(fd, 4096)
+                except BlockingIOError:
+                    return out
+                if not more:
+                    return out
+                out += more
+
         def setPacketTimeout(self, packet_length):
             # The SDKs allow the reply's wire time and twice the latency timer. The wait starts when the request
             # has been handed to the OS, not when it has left the wire, and the servo waits its return delay before

@@ -8,6 +8,7 @@ The protocol files say where the id, error byte and data sit in a status packet.
 from __future__ import annotations
 
 import threading
+import time
 from typing import Sequence
 
 import numpy as np
@@ -16,15 +17,21 @@ import serial
 from .bus import Bus
 from .codec.group import SyncRead, SyncWrite
 from .errors import BusError, NoReply, PortError
+from .codec.errors import ProtocolError
 from .models import Reg
 from .port import PORT_FAILURES, port_error, sdk_port_class
+from .replies import OwedReplies
 from .values import decode, value_dtype, value_format
+
+BROADCAST_ID = 0xFE   # both SDKs' protocols: no status packet answers a packet to it
 
 
 class SdkBus(Bus):
     sdk = None                      # the vendor module
     pkt_id = pkt_error = pkt_data = 0  # offsets into a status packet as the SDK returns it
     global_lock = None              # set where the SDK keeps state in module globals
+    status_size = 6                 # bytes of a status packet with no parameters (Dynamixel 2.0: 11)
+    codec = None                    # the protocol's codec module (drivers.codec), to read drained replies
 
     def __init__(self, port: str, baud: int, *, latency_ms: float = 16.0):
         super().__init__(port, baud)
@@ -36,6 +43,7 @@ class SdkBus(Bus):
         self._names = {r.addr: n for n, r in self.family.table.items()}
         self._plans: dict = {}
         self._last_plan: dict = {}
+        self.owed = OwedReplies()    # replies given up on that may still come (drivers.replies)
         with self._txn():
             if not self.h.setBaudRate(self.baud):  # opens the port (and re-opens it on later calls)
                 raise BusError(f"{self.baud} baud is not a rate {sdk.__name__} supports"
@@ -86,6 +94,7 @@ class SdkBus(Bus):
     # -- the interface on the SDK
     def ping(self, id: int) -> int | None:
         with self._txn():
+            self.flush_input(((int(id), 3 if self.status_size == 11 else 0),))
             model, result, error = self.ph.ping(self.h, int(id))
         if result == self.sdk.COMM_SUCCESS:
             self.status(id, error, "ping")
@@ -95,15 +104,71 @@ class SdkBus(Bus):
         raise self.comm_fail(result, id, "ping")
 
     def read_bytes(self, id: int, addr: int, size: int) -> bytes:
+        what = f"read of {self.name_at(addr)}"
         with self._txn():
-            data, result, error = self.ph.readTxRx(self.h, int(id), addr, size)
-        self.check(result, error, id, f"read of {self.name_at(addr)}")
-        return bytes(data)
+            self.flush_input(((int(id), size),))
+            result = self.ph.readTx(self.h, int(id), addr, size)
+            pkt = None
+            if result == self.sdk.COMM_SUCCESS:
+                pkt, result = self.matched_reply(int(id), size, what)
+        self.check(result, pkt[self.pkt_error] if pkt else 0, id, what)
+        return bytes(pkt[self.pkt_data:self.pkt_data + size])
 
     def write_bytes(self, id: int, addr: int, data: bytes) -> None:
+        what = f"write of {self.name_at(addr)}"
         with self._txn():
-            result, error = self.ph.writeTxRx(self.h, int(id), addr, len(data), list(data))
-        self.check(result, error, id, f"write of {self.name_at(addr)}", write_addr=addr)
+            self.flush_input(((int(id), 0),))
+            result = self.ph.writeTxOnly(self.h, int(id), addr, len(data), list(data))
+            pkt = None
+            if result == self.sdk.COMM_SUCCESS and int(id) != BROADCAST_ID:
+                self.h.setPacketTimeout(self.status_size)
+                pkt, result = self.matched_reply(int(id), 0, what)
+        self.check(result, pkt[self.pkt_error] if pkt else 0, id, what, write_addr=addr)
+
+    # -- replies matched to their request (drivers.replies)
+    def flush_input(self, keys=()) -> None:
+        """Before a request whose replies have the shapes ``keys`` ((id, size) pairs): if a late reply of one of
+        them may still come, drain the port until it can no longer; then drop whatever is waiting."""
+        h, owed = self.h, self.owed
+        until = owed.hold_until(keys) if owed else None
+        while until is not None:
+            self._note_drained(h.takeAvailable())
+            left = until - owed.clock()
+            if left <= 0:
+                owed.clear(keys)
+                break
+            until = owed.hold_until(keys)     # a late reply that came pays its entry: perhaps no need to wait on
+            if until is not None:
+                time.sleep(min(left, 0.002))
+        h.clearPort()
+
+    def _note_drained(self, buf: bytes) -> None:
+        for frame in self.codec.split(buf)[0] if buf and self.codec is not None else ():
+            try:
+                st = self.codec.decode_status(frame)
+            except ProtocolError:
+                continue
+            self.owed.paid((st.id, len(st.params)))
+
+    def reply_size(self, pkt) -> int:
+        """Parameter bytes of a status packet as the SDK returns it (1.0 frame: LEN counts error and checksum)."""
+        return pkt[3] - 2
+
+    def matched_reply(self, id: int, size: int, what: str):
+        """(status packet, result): the packet from ``id`` with ``size`` parameter bytes that answers the request
+        just sent; packets from other IDs or of another size (late replies to earlier requests) are skipped. No
+        answer in time is noted, so the next request of this shape waits out a late one (drivers.replies)."""
+        ok = self.sdk.COMM_SUCCESS
+        while True:
+            p, result = self.rx_packet(self.h)
+            if result != ok:
+                break
+            n = self.reply_size(p)
+            if p[self.pkt_id] == id and n == size:
+                return p, ok
+            self.owed.paid((p[self.pkt_id], n))
+        self.owed.missed((id, size))
+        return None, result
 
     def sync_write_bytes(self, ids: Sequence[int], addr: int, data: np.ndarray) -> None:
         n, size = data.shape
@@ -120,6 +185,7 @@ class SdkBus(Bus):
         :meth:`sync_read_values` cannot frame itself, such as ones needing byte stuffing."""
         what = f"sync read of {self.name_at(addr)}"
         with self._txn():
+            self.flush_input([(i, size) for i in ids])
             result = self.sync_read_tx(ids, addr, size)
             if result != self.sdk.COMM_SUCCESS:
                 raise self.comm_fail(result, ids[0], what)
@@ -177,7 +243,7 @@ class SdkBus(Bus):
                 raise BusError(f"bus on {self.port} is closed")
             h = self.h
             try:
-                h.clearPort()
+                self.flush_input([(i, r.size) for i in ids] if self.owed else ())
                 req = plan.request
                 if h.writePort(req) != len(req):
                     raise self.comm_fail(self.sdk.COMM_TX_FAIL, ids[0], f"sync read of {self.name_at(r.addr)}")
@@ -252,10 +318,16 @@ class SdkBus(Bus):
             pkt, result = self.rx_packet(port)
             if result != self.sdk.COMM_SUCCESS:
                 break
-            pid = pkt[self.pkt_id]
-            if pid in sizes and pid not in got:
-                got[pid] = bytes(pkt[self.pkt_data:self.pkt_data + sizes[pid]])
+            pid, size = pkt[self.pkt_id], self.reply_size(pkt)
+            if sizes.get(pid) != size:   # another request's late reply (drivers.replies)
+                self.owed.paid((pid, size))
+                continue
+            if pid not in got:
+                got[pid] = bytes(pkt[self.pkt_data:self.pkt_data + size])
                 self.status(pid, pkt[self.pkt_error], "group read")
+        for i in ids:
+            if i not in got:
+                self.owed.missed((i, sizes[i]))
         return got
 
     def rx_packet(self, port):
