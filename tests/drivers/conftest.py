@@ -1,3 +1,5 @@
+from contextlib import contextmanager
+
 import pytest
 
 
@@ -17,3 +19,18 @@ class FakeClock:
 @pytest.fixture
 def clock():
     return FakeClock()
+
+
+@contextmanager
+def sdk_on_pty(bus, version=2.0):
+    """(PortHandler, PacketHandler) of the unmodified dynamixel_sdk on a pty serving ``bus``; all closed after."""
+    import dynamixel_sdk as dxl
+
+    from drivers.sim import PtyEndpoint
+    with PtyEndpoint(bus) as ep:
+        port = dxl.PortHandler(ep.path)
+        assert port.openPort()
+        try:
+            yield port, dxl.PacketHandler(version)
+        finally:
+            port.closePort()

@@ -4,7 +4,9 @@ import dynamixel_sdk as dxl
 import pytest
 
 from drivers.models import get_model
-from drivers.sim import PtyEndpoint, SimBus
+from drivers.sim import SimBus
+
+from .conftest import sdk_on_pty
 
 DATA_RANGE = 4     # Dynamixel 2.0 status error "data range error"
 AX_RANGE = 0x08    # Dynamixel 1.0 status error bit "range error"
@@ -19,11 +21,8 @@ def patient_sdk(monkeypatch):
 @pytest.fixture
 def xl430(clock):
     bus = SimBus("dynamixel2", "xl430-w250", "1", clock=clock)
-    with PtyEndpoint(bus) as ep:
-        port = dxl.PortHandler(ep.path)
-        assert port.openPort()
-        yield port, dxl.PacketHandler(2.0), bus
-        port.closePort()
+    with sdk_on_pty(bus) as (port, ph):
+        yield port, ph, bus
 
 
 def test_a_homing_offset_beyond_the_xl430s_range_is_refused_and_the_servo_goes_on(xl430):
@@ -48,14 +47,9 @@ def test_one_byte_registers_and_partial_writes_are_checked(xl430):
 
 
 def test_dynamixel1_answers_its_range_bit_and_feetech_keeps_the_value(clock):
-    ax = SimBus("dynamixel1", "ax-12a", "1", clock=clock)
-    with PtyEndpoint(ax) as ep:
-        port = dxl.PortHandler(ep.path)
-        assert port.openPort()
-        ph = dxl.PacketHandler(1.0)
+    with sdk_on_pty(SimBus("dynamixel1", "ax-12a", "1", clock=clock), 1.0) as (port, ph):
         assert ph.write2ByteTxRx(port, 1, 8, 1024) == (dxl.COMM_SUCCESS, AX_RANGE)    # CCW_Angle_Limit 0..1023
         assert ph.read2ByteTxRx(port, 1, 8) == (1023, dxl.COMM_SUCCESS, 0)
-        port.closePort()
     sts = SimBus("feetech-sts", "sts3215", "1", clock=clock)
     sts.write(bytes.fromhex("ff ff 01 05 03 1f ff ff") + bytes([~(1 + 5 + 3 + 0x1F + 0xFF + 0xFF) & 0xFF]))
     assert sts.servo(1).get("Homing_Offset") == 0      # bits above the sign bit (11): no STS offset, not taken

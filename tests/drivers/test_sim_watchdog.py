@@ -12,6 +12,8 @@ import pytest
 
 from drivers.sim import PtyEndpoint, SimBus
 
+from .conftest import sdk_on_pty
+
 DATA_RANGE = 4
 TORQUE, WATCHDOG, PROFILE_VELOCITY, GOAL, PRESENT = 64, 98, 112, 116, 132
 
@@ -25,10 +27,7 @@ def patient_sdk(monkeypatch):
 def test_the_watchdog_stops_a_silent_hosts_servo_and_holds_until_cleared(clock):
     bus = SimBus("dynamixel2", "xl430-w250", "1", clock=clock)
     servo = bus.servo(1)
-    with PtyEndpoint(bus) as ep:
-        port = dxl.PortHandler(ep.path)
-        assert port.openPort()
-        ph = dxl.PacketHandler(2.0)
+    with sdk_on_pty(bus) as (port, ph):
         ok = (dxl.COMM_SUCCESS, 0)
         assert ph.write4ByteTxRx(port, 1, PROFILE_VELOCITY, 40) == ok        # ~1 rad/s: a move of seconds
         assert ph.write1ByteTxRx(port, 1, TORQUE, 1) == ok
@@ -52,7 +51,6 @@ def test_the_watchdog_stops_a_silent_hosts_servo_and_holds_until_cleared(clock):
         assert ph.write4ByteTxRx(port, 1, GOAL, 2500) == ok
         clock.advance(5.0)
         assert ph.read4ByteTxRx(port, 1, PRESENT)[0] == 2500                 # goals obeyed again, nothing armed
-        port.closePort()
 
 
 def test_a_killed_client_leaves_its_servos_stopped_within_the_watchdog_time(clock):
