@@ -120,6 +120,24 @@ def sdk_port_class(base: type) -> type:
             wire = self.tx_time_per_byte * (self._sent + packet_length + REPLY_SLACK_BYTES)
             self.packet_timeout = wire + MAX_RETURN_DELAY_MS + self.latency_ms * 2.0 + 2.0
 
+        def isPacketTimeout(self):
+            # The SDKs read, then check the deadline: a host that stalls between the two (a busy machine) finds the
+            # deadline passed with the rest of the reply already waiting, and reported the part it had as a
+            # garbled packet ("two servos may share ID"). Past the deadline, bytes that are there are read first
+            # (for at most as long again, so a babbling line still ends).
+            elapsed = self.getTimeSinceStart()
+            if elapsed <= self.packet_timeout:
+                return False
+            if elapsed <= 2.0 * self.packet_timeout and self._waiting():
+                return False
+            self.packet_timeout = 0
+            return True
+
+        def _waiting(self) -> bool:
+            if self._fd is None:
+                return self.ser.in_waiting > 0
+            return bool(select.select([self._fd], [], [], 0)[0])
+
         def readPort(self, length):
             # The SDKs poll readPort with timeout=0 in a tight loop (100 % of a core while waiting). Sleeping in
             # select until bytes arrive or the packet deadline passes gives the same answer without the spin.
