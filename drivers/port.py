@@ -15,6 +15,16 @@ except ImportError:   # not POSIX: ports go through pyserial for everything
 
 from .errors import PortError
 
+#: ms a servo may wait before it answers: Return_Delay_Time's largest setting (254 x 2 us, Dynamixel and Feetech)
+MAX_RETURN_DELAY_MS = 0.508
+#: bytes a reply may have beyond the length an SDK waits for: it asks for 11 on every Dynamixel 2.0 status packet
+#: (a ping's carries 3 more) and byte stuffing can add one per 3 bytes of a long one
+REPLY_SLACK_BYTES = 8
+
+#: what the port layer raises when the device goes away mid-use: pyserial's errors, the OS's, and termios.error,
+#: which is no OSError (a pty whose simulator stopped, an adapter pulled out, fails tcflush with it)
+PORT_FAILURES = (serial.SerialException, OSError) + ((termios.error,) if termios is not None else ())
+
 
 def open_serial(port: str, baud: int) -> serial.SerialBase:
     """pyserial port for a device/pty path or a URL (``sim://``, ``socket://``, ``loop://``); errors say what to check."""
@@ -37,6 +47,8 @@ def open_serial(port: str, baud: int) -> serial.SerialBase:
 
 def port_error(port: str, e: Exception) -> PortError:
     code = getattr(e, "errno", None)
+    if code is None and termios is not None and isinstance(e, termios.error) and e.args:
+        code = e.args[0]      # termios.error carries (errno, text) as its args only
     text = str(e)
     if code == errno.ENOENT or "No such file" in text:
         return PortError(f"no such port {port}: is the adapter plugged in? (ls /dev/ttyUSB* /dev/ttyACM*)")
@@ -46,7 +58,7 @@ def port_error(port: str, e: Exception) -> PortError:
     if code in (errno.EBUSY, errno.EAGAIN) or "exclusively lock" in text or "busy" in text.lower():
         return PortError(f"port {port} is busy: another program (another marionette, LeRobot, Dynamixel Wizard) "
                          "has it open; close that first")
-    if code == errno.EIO:
+    if code == errno.EIO or "Input/output error" in text or "device disconnected" in text:
         return PortError(f"lost {port} (I/O error): the adapter was unplugged or the simulator stopped")
     return PortError(f"cannot open {port}: {text}")
 
@@ -61,6 +73,7 @@ def sdk_port_class(base: type) -> type:
 
     class Port(base):
         latency_ms = 16.0  # the FTDI default latency timer; the SDK allows twice this for every reply
+        _sent = 0          # bytes of the last request: they are still on the wire when the wait starts
 
         def setupPort(self, cflag_baud):
             if self.is_open:
@@ -83,9 +96,47 @@ def sdk_port_class(base: type) -> type:
             else:
                 termios.tcflush(self._fd, termios.TCIFLUSH)   # what pyserial's reset_input_buffer does
 
+        def takeAvailable(self) -> bytes:
+            """Whatever has arrived, without waiting (the bus reads it to see which late replies came)."""
+            fd = self._fd
+            if fd is None:
+                return self.ser.read(self.ser.in_waiting)
+            out = b""
+            while True:
+                try:
+                    more = os.read(fd, 4096)
+                except BlockingIOError:
+                    return out
+                if not more:
+                    return out
+                out += more
+
         def setPacketTimeout(self, packet_length):
+            # The SDKs allow the reply's wire time and twice the latency timer. The wait starts when the request
+            # has been handed to the OS, not when it has left the wire, and the servo waits its return delay before
+            # answering: at a low baud those alone outlast that allowance (a 9600-baud ping needs 26 ms of wire,
+            # the SDK allowed 17.5 with a 2 ms latency), and a reply cut off at the deadline read as a garbled one.
             self.packet_start_time = self.getCurrentTime()
-            self.packet_timeout = self.tx_time_per_byte * packet_length + self.latency_ms * 2.0 + 2.0
+            wire = self.tx_time_per_byte * (self._sent + packet_length + REPLY_SLACK_BYTES)
+            self.packet_timeout = wire + MAX_RETURN_DELAY_MS + self.latency_ms * 2.0 + 2.0
+
+        def isPacketTimeout(self):
+            # The SDKs read, then check the deadline: a host that stalls between the two (a busy machine) finds the
+            # deadline passed with the rest of the reply already waiting, and reported the part it had as a
+            # garbled packet ("two servos may share ID"). Past the deadline, bytes that are there are read first
+            # (for at most as long again, so a babbling line still ends).
+            elapsed = self.getTimeSinceStart()
+            if elapsed <= self.packet_timeout:
+                return False
+            if elapsed <= 2.0 * self.packet_timeout and self._waiting():
+                return False
+            self.packet_timeout = 0
+            return True
+
+        def _waiting(self) -> bool:
+            if self._fd is None:
+                return self.ser.in_waiting > 0
+            return bool(select.select([self._fd], [], [], 0)[0])
 
         def readPort(self, length):
             # The SDKs poll readPort with timeout=0 in a tight loop (100 % of a core while waiting). Sleeping in
@@ -113,6 +164,7 @@ def sdk_port_class(base: type) -> type:
             return data
 
         def writePort(self, packet):
+            self._sent = len(packet)
             fd = self._fd
             if fd is None:
                 return self.ser.write(packet)

@@ -141,6 +141,11 @@ class Hardware(ActuatorGroup):
     def watchdog_tripped(self) -> list[str]:
         return [n for g, _ in self.groups if hasattr(g, "watchdog_tripped") for n in g.watchdog_tripped()]
 
+    def rearm_watchdog(self) -> None:
+        for g, _ in self.groups:
+            if hasattr(g, "rearm_watchdog"):
+                g.rearm_watchdog()
+
     def write(self, goal, *, clamp: bool = False, now: float | None = None) -> np.ndarray:
         """Send (A,) goals; each bus's group checks (or with ``clamp`` holds) them inside limits and slew limit."""
         goal = np.asarray(goal, float).reshape(len(self.names))

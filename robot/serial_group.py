@@ -49,9 +49,6 @@ def default_calibration(protocol_name: str, model: str = "") -> JointCalibration
                             ticks_per_rev=float(m.ticks_per_rev), wraps_at=wraps)
 
 
-WATCHDOG_UNIT = 0.02   # s per count of Dynamixel's Bus_Watchdog
-
-
 class SerialGroup(ActuatorGroup):
     """Servos of one protocol on one :class:`drivers.Bus`, driven in radians.
 
@@ -64,9 +61,14 @@ class SerialGroup(ActuatorGroup):
                  max_step_time: float = 0.05, clock: Callable[[], float] = time.monotonic,
                  bus_watchdog: float = 0.0):
         self.bus = bus
-        if not 0.0 <= bus_watchdog <= 127 * WATCHDOG_UNIT:
-            raise RobotError(f"bus_watchdog must be 0 (off) or up to {127 * WATCHDOG_UNIT:g} s, got {bus_watchdog}")
-        self.bus_watchdog = bus_watchdog
+        behaviour = bus.family.behaviour
+        # the servos' own watchdog register (None: the family has none, e.g. Feetech) and its unit, s a count
+        self._watchdog = behaviour.watchdog_reg if behaviour.watchdog_reg in bus.family.table else None
+        self._watchdog_unit = behaviour.watchdog_unit
+        if not 0.0 <= bus_watchdog <= 127 * self._watchdog_unit:
+            raise RobotError(f"bus_watchdog must be 0 (off) or up to {127 * self._watchdog_unit:g} s, "
+                             f"got {bus_watchdog}")
+        self.bus_watchdog = bus_watchdog if self._watchdog else 0.0
         self.joints = list(joints)
         if safe_state not in SAFE_STATES:
             raise RobotError(f"safe_state must be one of {', '.join(SAFE_STATES)}, got {safe_state!r}")
@@ -196,8 +198,8 @@ class SerialGroup(ActuatorGroup):
     def disable_each(self) -> None:
         for i in self.ids:
             try:
-                if "Bus_Watchdog" in self.bus.family.table:
-                    self.bus.write(i, "Bus_Watchdog", 0)
+                if self.bus_watchdog:
+                    self.bus.write(i, self._watchdog, 0)
                 self.bus.write(i, "Torque_Enable", 0)
             except BusError:
                 continue   # the next servo still gets its torque off; read-back names this one
@@ -215,19 +217,24 @@ class SerialGroup(ActuatorGroup):
     # -- limits held by the servos themselves
     def arm_watchdog(self) -> None:
         """Arm the servos' bus watchdog (Dynamixel X) for ``bus_watchdog`` seconds without an instruction."""
-        if self.bus_watchdog > 0 and "Bus_Watchdog" in self.bus.family.table:
-            self.bus.sync_write(self.ids, "Bus_Watchdog", max(1, round(self.bus_watchdog / WATCHDOG_UNIT)))
+        if self.bus_watchdog:
+            self.bus.sync_write(self.ids, self._watchdog, max(1, round(self.bus_watchdog / self._watchdog_unit)))
 
     def disarm_watchdog(self) -> None:
         """0 to Bus_Watchdog: turns it off and clears a tripped one (the servo refuses goals until then)."""
-        if self.bus_watchdog > 0 and "Bus_Watchdog" in self.bus.family.table:
-            self.bus.sync_write(self.ids, "Bus_Watchdog", 0)
+        if self.bus_watchdog:
+            self.bus.sync_write(self.ids, self._watchdog, 0)
+
+    def rearm_watchdog(self) -> None:
+        """After the watchdog fired: 0 clears it (goals are accepted again), then it is armed anew."""
+        self.disarm_watchdog()
+        self.arm_watchdog()
 
     def watchdog_tripped(self) -> list[str]:
         """Actuators whose bus watchdog fired (the register reads 255 and goal writes are refused)."""
-        if not (self.bus_watchdog > 0 and "Bus_Watchdog" in self.bus.family.table):
+        if not self.bus_watchdog:
             return []
-        v = self.bus.sync_read(self.ids, "Bus_Watchdog")
+        v = self.bus.sync_read(self.ids, self._watchdog)
         return [n for n, x in zip(self.names, v) if int(x) & 0xFF == 0xFF or int(x) < 0]
 
     def apply_servo_limits(self) -> list[str]:

@@ -33,6 +33,10 @@ from .safety import SafetyPolicy
 from .signals import sheltered
 
 
+#: a run whose servos' watchdog fires more often than this stops: the host cannot keep up with it
+MAX_WATCHDOG_TRIPS = 3
+
+
 @dataclass
 class Event:
     t: float
@@ -189,7 +193,7 @@ class Supervisor:
             self._transient(e)
             return
         if tripped:
-            self._fault("watchdog", tripped, f"the bus watchdog of {', '.join(tripped)} fired")
+            self._watchdog(tripped)
             return
         off = [n for n, v in zip(self.group.names, torque) if v == 0.0]
         if off and self.group.torque_on:
@@ -213,6 +217,24 @@ class Supervisor:
             self._stop("undervoltage", f"{volts.min():.1f} V (min_voltage {p.min_voltage:g})")
         if volts.size and p.max_voltage and volts.max() > p.max_voltage:
             self._stop("overvoltage", f"{volts.max():.1f} V (max_voltage {p.max_voltage:g})")
+
+    def _watchdog(self, names) -> None:
+        """The servos' own watchdog fired: the host went quiet longer than ``bus_watchdog`` (a stall, a pause of
+        the whole machine). The servos held where they were with torque on, which is safe; clear it, re-arm it and
+        ramp in again from where they are. A watchdog that keeps firing stops the run."""
+        self.watchdog_trips = getattr(self, "watchdog_trips", 0) + 1
+        detail = f"the bus watchdog of {', '.join(names)} fired (the host was silent past bus_watchdog)"
+        if self.watchdog_trips > MAX_WATCHDOG_TRIPS:
+            self._stop("watchdog", f"{detail}, {self.watchdog_trips} times")
+        self.event("watchdog", f"{detail}; cleared, re-armed, ramping in from the present pose")
+        try:
+            self.group.rearm_watchdog()
+            present = self.group.read()
+        except (BusError, RobotError) as e:
+            self._stop("watchdog", f"{detail}; re-arming failed: {e}")
+        self.group.limits.sent(np.clip(present, self.group.lower, self.group.upper), self.clock())
+        self.last_sent = self.group.limits.last_goal.copy()
+        self.ramping, self.ramp_start = True, self.clock()
 
     def _fault(self, kind: str, names, detail: str) -> None:
         if self.policy.on_fault != "reenable":

@@ -35,7 +35,7 @@ class Clock:
 def rig(request):
     made = []
 
-    def make(policy=SafetyPolicy(), faults=None):
+    def make(policy=SafetyPolicy(), faults=None, bus_watchdog=0.0):
         clock = Clock()
         url = f"sim://dynamixel2?model=xl430-w250&ids=1-3&name={request.node.name}"
         sim = register(url, SimBus("dynamixel2", "xl430-w250", "1-3", clock=clock, faults=faults))
@@ -43,7 +43,7 @@ def rig(request):
         joints = [Joint("hip", 1, -1.0, 1.0, 2.0, model="xl430-w250"), Joint("knee", 2, 0.0, 2.0, 2.0,
                                                                             model="xl430-w250"),
                   Joint("ankle", 3, -0.8, 0.8, 2.0, model="xl430-w250")]
-        group = SerialGroup(open_bus(url, "dynamixel2"), joints, clock=clock)
+        group = SerialGroup(open_bus(url, "dynamixel2"), joints, clock=clock, bus_watchdog=bus_watchdog)
         made.append((url, group))
         return sim, group, Supervisor(group, policy, clock=clock, sleep=clock.sleep), clock
 
@@ -161,4 +161,22 @@ def test_a_first_pose_that_is_not_a_number_is_refused_before_torque_on(rig):
     sim, group, sup, clock = rig()
     with pytest.raises(RobotError, match="first pose is not a number"):
         sup.start([0.0, math.inf, 0.0], rate_hz=100.0)
+    assert not any(torques(sim))
+
+
+def test_a_host_stall_that_fires_the_servos_watchdog_is_recovered_then_a_repeating_one_stops(rig):
+    sim, group, sup, clock = rig(SafetyPolicy(poll_hz=20.0, hold_timeout=5.0), bus_watchdog=0.2)
+    sup.start([0.0, 0.5, 0.0], rate_hz=100.0)
+    assert sim.servo(1).get("Bus_Watchdog") == 10               # armed: 10 x 20 ms
+    clock.sleep(0.5)                                             # the host stalls: no packet for 0.5 s
+    run(sup, clock, [0.0, 0.5, 0.0], 0.01)
+    assert sim.servo(2).watchdog_tripped or "watchdog" in sup.counts
+    run(sup, clock, [0.2, 0.7, 0.0], 1.0)                        # recovered: goals accepted again
+    assert sup.counts["watchdog"] == 1 and all(torques(sim))
+    assert np.allclose(group.read(), [0.2, 0.7, 0.0], atol=0.02)
+    with pytest.raises(SupervisorStop, match="watchdog"):
+        for _ in range(4):                                       # a host that keeps stalling cannot drive
+            clock.sleep(0.5)
+            run(sup, clock, [0.2, 0.7, 0.0], 0.2)
+    sup.stop()
     assert not any(torques(sim))
