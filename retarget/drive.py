@@ -155,17 +155,21 @@ class StatusSink:
 def drive(robot: ActuatorGroup, source: Source, *, rate_hz: float, duration: float, sinks: Iterable = (),
           progress: Callable[[float], None] | None = None, policy: SafetyPolicy = SafetyPolicy(),
           say: Say | None = None, status: Callable[[dict], None] | None = None,
-          read: Callable[[], np.ndarray] | None = None, on_tick: Callable | None = None) -> DriveRun:
+          read: Callable[[], np.ndarray] | None = None, on_tick: Callable | None = None,
+          clock: Callable[[], float] | None = None, sleep: Callable[[float], None] | None = None) -> DriveRun:
     """Run ``source`` onto ``robot`` for ``duration`` s at ``rate_hz`` under a supervisor (see the module's text);
     the safe state is confirmed however the run ends. ``status(dict)`` gets a live status a few times a second;
     ``read`` replaces the robot's own read for the pose read back, and ``on_tick(frame, sent, present)`` sees each
-    tick's goal as sent and the pose read back (a recorder's hooks)."""
-    sup = Supervisor(robot, policy, say=say, read=read)
+    tick's goal as sent and the pose read back (a recorder's hooks). ``clock``/``sleep`` run the whole drive on
+    another clock (a :class:`~retarget.loop.SimulatedClock` for simulations and tests; the robot's groups and the
+    simulated servos must then share it)."""
+    timing = {k: v for k, v in (("clock", clock), ("sleep", sleep)) if v is not None}
+    sup = Supervisor(robot, policy, say=say, read=read, **timing)
     try:
         sup.start(source(0.0).angles, rate_hz)
         sink = SupervisedSink(sup, on_tick)
         extra = [StatusSink(sink, status, rate_hz)] if status is not None else []
-        stats = Loop(source, [], [sink, *sinks, *extra], rate_hz=rate_hz).run(duration, progress=progress)
+        stats = Loop(source, [], [sink, *sinks, *extra], rate_hz=rate_hz, **timing).run(duration, progress=progress)
     finally:
         sup.stop()
     return DriveRun(stats, np.array(sink.asked), np.array(sink.sent), np.array(sink.times), np.array(sink.present),

@@ -141,6 +141,20 @@ class Hardware(ActuatorGroup):
     def watchdog_tripped(self) -> list[str]:
         return [n for g, _ in self.groups if hasattr(g, "watchdog_tripped") for n in g.watchdog_tripped()]
 
+    def reenable(self, names) -> None:
+        """Torque back on for ``names`` only, each holding where it is (a group without per-actuator re-enable is
+        enabled whole)."""
+        for g, idx in self.groups:
+            mine = [n for n in names if n in g.names]
+            if not mine:
+                continue
+            if hasattr(g, "reenable"):
+                g.reenable(mine)
+            else:
+                g.enable()
+        self.limits.sent(self._gather_goal(), None)
+        self.torque_on = True
+
     def rearm_watchdog(self) -> None:
         for g, _ in self.groups:
             if hasattr(g, "rearm_watchdog"):

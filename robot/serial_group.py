@@ -102,7 +102,7 @@ class SerialGroup(ActuatorGroup):
         """Ping every actuator; raises naming each one that does not answer. Returns the scan rows."""
         rows, missing = [], []
         for j in self.joints:
-            n = self.bus.ping(j.id)
+            n = self._ping(j.id)
             if n is None:
                 missing.append(f"{j.name} (ID {j.id})")
             else:
@@ -118,6 +118,17 @@ class SerialGroup(ActuatorGroup):
             raise BusError(f"no answer from {', '.join(missing)} on {self.bus.port}: check power and cables, "
                            f"and that each servo has the ID the profile gives it (marionette scan)")
         return rows
+
+    def _ping(self, servo_id: int, tries: int = 3):
+        """A ping that gives a lost or garbled reply two more chances: one bad reply on a busy bus is noise, three in
+        a row is a finding (then the bus's own message says what it suggests)."""
+        for k in range(tries):
+            try:
+                return self.bus.ping(servo_id)
+            except NoReply:
+                if k == tries - 1:
+                    raise
+        return None
 
     def faults(self) -> dict[str, str]:
         """Actuators whose servo flagged a hardware alarm in its last status packet: name -> what it reports."""
@@ -189,6 +200,23 @@ class SerialGroup(ActuatorGroup):
         self.torque_on = True
         self.limits.sent(present, None)
         self.arm_watchdog()
+
+    def reenable(self, names) -> None:
+        """Torque back on for ``names`` only (a servo that was re-powered or cleared), each holding where it is; the
+        others carry on. The slew limit then starts from their present pose."""
+        ks = [self.names.index(n) for n in names if n in self.names]
+        if not ks:
+            return
+        ids = [self.ids[k] for k in ks]
+        present = self.table.to_radians(self.read_ticks())
+        self.bus.sync_write(ids, "Goal_Position", self.table.to_ticks(present)[ks])
+        self.bus.torque(ids, True)
+        if self.bus_watchdog:
+            self.bus.sync_write(ids, self._watchdog, max(1, round(self.bus_watchdog / self._watchdog_unit)))
+        goal = self.limits.last_goal.copy() if self.limits.last_goal is not None else present.copy()
+        goal[ks] = np.clip(present[ks], self.limits.lower[ks], self.limits.upper[ks])
+        self.limits.sent(goal, None)
+        self.torque_on = True
 
     def disable(self) -> None:
         self.disarm_watchdog()

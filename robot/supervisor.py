@@ -35,6 +35,8 @@ from .signals import sheltered
 
 #: a run whose servos' watchdog fires more often than this stops: the host cannot keep up with it
 MAX_WATCHDOG_TRIPS = 3
+#: with on_fault = "reenable", a run that needs it more often than this stops
+MAX_REENABLES = 5
 
 
 @dataclass
@@ -239,10 +241,16 @@ class Supervisor:
     def _fault(self, kind: str, names, detail: str) -> None:
         if self.policy.on_fault != "reenable":
             self._stop(kind, detail)
+        self.reenables = getattr(self, "reenables", 0) + 1
+        if self.reenables > MAX_REENABLES:   # a fault that comes back is not cleared by re-enabling: stop
+            self._stop(kind, f"{detail} ({self.reenables} times in this run)")
         self.event("reenable", f"{kind}: {detail}; re-enabling and ramping in from the present pose")
         try:
-            self.group.disable_each()
-            self.group.enable()
+            if hasattr(self.group, "reenable"):
+                self.group.reenable(names)     # only those: a walking robot must not drop the rest
+            else:
+                self.group.disable_each()
+                self.group.enable()
         except (BusError, RobotError) as e:
             self._stop(kind, f"{detail}; re-enabling failed: {e}")
         self.last_sent = self.group.limits.last_goal.copy()
