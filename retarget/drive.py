@@ -150,15 +150,20 @@ class StatusSink:
 
 def drive(robot: ActuatorGroup, source: Source, *, rate_hz: float, duration: float, sinks: Iterable = (),
           progress: Callable[[float], None] | None = None, policy: SafetyPolicy = SafetyPolicy(),
-          say: Say | None = None, status: Callable[[dict], None] | None = None) -> DriveRun:
+          say: Say | None = None, status: Callable[[dict], None] | None = None,
+          clock: Callable[[], float] | None = None, sleep: Callable[[float], None] | None = None) -> DriveRun:
     """Run ``source`` onto ``robot`` for ``duration`` s at ``rate_hz`` under a supervisor (see the module's text);
-    the safe state is confirmed however the run ends. ``status(dict)`` gets a live status a few times a second."""
-    sup = Supervisor(robot, policy, say=say)
+    the safe state is confirmed however the run ends. ``status(dict)`` gets a live status a few times a second.
+    ``clock``/``sleep`` (s), when given, time both the loop and the supervisor (a
+    :class:`~retarget.loop.SimulatedClock` and its ``sleep`` run a drive on simulated time); by default each keeps
+    its own real clock."""
+    timing = {k: v for k, v in (("clock", clock), ("sleep", sleep)) if v is not None}
+    sup = Supervisor(robot, policy, say=say, **timing)
     try:
         sup.start(source(0.0).angles, rate_hz)
         sink = SupervisedSink(sup)
         extra = [StatusSink(sink, status, rate_hz)] if status is not None else []
-        stats = Loop(source, [], [sink, *sinks, *extra], rate_hz=rate_hz).run(duration, progress=progress)
+        stats = Loop(source, [], [sink, *sinks, *extra], rate_hz=rate_hz, **timing).run(duration, progress=progress)
     finally:
         sup.stop()
     return DriveRun(stats, np.array(sink.asked), np.array(sink.sent), np.array(sink.times), np.array(sink.present),
