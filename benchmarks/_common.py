@@ -22,3 +22,11 @@ def machine() -> dict:
 
     return {"python": platform.python_version(), "numpy": np.__version__, "cpus": os.cpu_count(),
             "machine": platform.machine(), "processor": platform.processor() or platform.machine()}
+
+
+def sync_bytes(protocol: str, n: int) -> dict:
+    """Bytes on the wire of a sync read of positions (request and the N replies) and of a sync write of goals, for
+    ``n`` servos (4-byte Dynamixel X / 2-byte STS positions), from REFERENCE.md's packet layouts."""
+    if protocol == "dynamixel2":
+        return {"read": (14 + n) + 15 * n, "write": 14 + 5 * n}
+    return {"read": (8 + n) + 8 * n, "write": 8 + 3 * n}       # Feetech STS

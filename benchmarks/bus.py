@@ -30,7 +30,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import machine  # noqa: E402
+from _common import machine, sync_bytes  # noqa: E402
 
 from drivers import NoReply, open_bus  # noqa: E402
 from drivers.sim import SimBus, forget, register  # noqa: E402
@@ -41,9 +41,7 @@ SETUPS = {"dynamixel2": ("xl430-w250", "Return_Delay_Time"), "feetech-sts": ("st
 
 def wire_bytes(protocol: str, n: int) -> int:
     """Bytes on the wire for one read+write cycle (4-byte X / 2-byte STS positions), from the packet layouts."""
-    if protocol == "dynamixel2":
-        return (14 + n) + 15 * n + (14 + 5 * n)      # sync read, N status packets, sync write
-    return (8 + n) + 8 * n + (8 + 3 * n)              # Feetech: sync read, N replies, sync write
+    return sum(sync_bytes(protocol, n).values())
 
 
 def wire_limit_hz(protocol: str, n: int, baud: int = BAUD, return_delay_s: float = 0.0) -> float:
