@@ -11,13 +11,13 @@ humanoid's sync write and its read-back sync read, REFERENCE.md section 1) at 10
 
 The runs set every return delay to 0 (what a tuned robot uses; ``benchmarks/bus.py`` does the same). The wire limit
 with the factory delays (XL430 500 us, STS3215 0) is computed beside it, not run: with 500 us a reply, the driver's
-reply allowance on a ``sim://`` port gives up on the humanoid's sync read part-way (NoReply after 13 of 20 replies).
+reply allowance on a ``sim://`` port gives up on the humanoid's sync read part-way (NoReply with 13-15 of 20 in).
 With wire timing the sync write's bytes are still on the wire when the read-back starts, so the read back carries
 the write's wire time; "latency to goal at servos" is when the simulator's wire model has the write's last byte
 delivered.
 Runs with and without the recorder alternate at the profile's 100 Hz, so both see the same load on a shared
 machine; then one pair runs flat out (scheduled at twice the wire limit) for the rate the loop can reach.
-Run: .venv/bin/python benchmarks/loop.py [--ticks N]   (bounded: about 30 s at the default 500 ticks)
+Run: .venv/bin/python benchmarks/loop.py [--ticks N]   (bounded: about 35 s at the default 500 ticks)
 """
 from __future__ import annotations
 
