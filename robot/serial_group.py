@@ -207,9 +207,18 @@ class SerialGroup(ActuatorGroup):
         ks = [self.names.index(n) for n in names if n in self.names]
         if not ks:
             return
-        ids = [self.ids[k] for k in ks]
-        present = self.table.to_radians(self.read_ticks())
-        self.bus.sync_write(ids, "Goal_Position", self.table.to_ticks(present)[ks])
+        ids = tuple(self.ids[k] for k in ks)
+        for attempt in range(3):     # a lost reply on a busy bus must not cost the servo its re-enable
+            try:
+                ticks = self.bus.sync_read(ids, "Present_Position")
+                break
+            except NoReply:
+                if attempt == 2:
+                    raise
+        sub = CalibrationTable([self.table.cals[k] for k in ks])
+        present = self.limits.last_goal.copy() if self.limits.last_goal is not None else np.zeros(len(self.ids))
+        present[ks] = sub.to_radians(ticks)
+        self.bus.sync_write(ids, "Goal_Position", sub.to_ticks(present[ks]))
         self.bus.torque(ids, True)
         if self.bus_watchdog:
             self.bus.sync_write(ids, self._watchdog, max(1, round(self.bus_watchdog / self._watchdog_unit)))

@@ -73,6 +73,8 @@ class Supervisor:
         self.started = False
         self.unconfirmed: list[str] = []
         self.temperature = float("nan")
+        self.silent_since: float | None = None
+        self.silent_reads = 0
 
     # -- log
     def event(self, kind: str, detail: str) -> None:
@@ -172,23 +174,47 @@ class Supervisor:
             self._stop("bus", f"{self.failures} cycles in a row failed: {e}")
 
     def read_present(self) -> np.ndarray:
-        """(A,) present pose, rad; a lost reply reads as the last goal sent (and counts as a transient error)."""
+        """(A,) present pose, rad (NaN where a reply was lost). A lost reading is held over like any bus error; one
+        that stays lost is a servo gone silent: the run stops, or with ``on_fault = "reenable"`` it is held until
+        the servo answers again (it comes back torque-off and is re-enabled) for at most ``hold_timeout``."""
         try:
-            return self.read()
+            present = self.read()
         except (NoReply, BusError) as e:
             if isinstance(e, PortError):
                 self._stop("bus lost", str(e))
-            self._transient(e)
+            self.counts["bus_errors"] += 1
+            now = self.clock()
+            if self.silent_since is None:
+                self.silent_since, self.silent_reads = now, 0
+            self.silent_reads += 1
+            if self.silent_reads > self.policy.transient_cycles:
+                if self.policy.on_fault != "reenable":
+                    self._stop("silent", f"{self.silent_reads} readings in a row lost: {e}")
+                if self.silent_reads == self.policy.transient_cycles + 1:
+                    self.event("silent", f"readings lost since {self.silent_reads} cycles: {e}; holding")
+                if now - self.silent_since > self.policy.hold_timeout:
+                    self._stop("silent", f"no reading for {now - self.silent_since:.2f} s: {e}")
             return np.full(len(self.group.names), np.nan)
+        self.silent_since = None
+        return present
 
     # -- polling
     def poll(self) -> None:
         """Temperatures, voltages, error bits and torque of every actuator, against the policy."""
         p = self.policy
+        # torque first, servo by servo (a lost reply is NaN, not a failed poll): a re-powered servo must be found
+        # even on a bus that loses a reply in every few group reads
         try:
-            state = self.group.read_state()
             torque = self.group.torque_enabled()
+        except PortError as e:
+            self._stop("bus lost", str(e))
+        off = [n for n, v in zip(self.group.names, torque) if v == 0.0]
+        if off and self.group.torque_on:
+            self._fault("torque off", off, f"{', '.join(off)} found torque-off (power-cycled, or a brown-out)")
+            return
+        try:
             tripped = self.group.watchdog_tripped() if hasattr(self.group, "watchdog_tripped") else []
+            state = self.group.read_state()
         except PortError as e:
             self._stop("bus lost", str(e))
         except (NoReply, BusError) as e:
@@ -196,10 +222,6 @@ class Supervisor:
             return
         if tripped:
             self._watchdog(tripped)
-            return
-        off = [n for n, v in zip(self.group.names, torque) if v == 0.0]
-        if off and self.group.torque_on:
-            self._fault("torque off", off, f"{', '.join(off)} found torque-off (power-cycled, or a brown-out)")
             return
         if state.faults:
             self._fault("alarm", list(state.faults), "; ".join(f"{k}: {v}" for k, v in state.faults.items()))

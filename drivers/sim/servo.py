@@ -96,6 +96,8 @@ class SimServo(BusWatchdog, ServoPhysics):
         #: (servo-clock time, Goal_Position) of every goal the servo took, oldest first: what a test measures a
         #: slew limit against, at the servo's end of the wire
         self.goal_history: deque[tuple[float, int]] = deque(maxlen=GOAL_HISTORY)
+        # beside each goal of goal_history: was torque on when it came (a goal to a limp servo moves nothing)
+        self.goal_torque: deque[bool] = deque(maxlen=GOAL_HISTORY)
         self._plan_present()
         self._plan_ranges()
         self._plan_watchdog()
@@ -232,6 +234,7 @@ class SimServo(BusWatchdog, ServoPhysics):
             self._rearm_watchdog()
         if addr < goal + self._regs["Goal_Position"].size and end > goal:
             self.goal_history.append((self.clock(), self.get("Goal_Position")))
+            self.goal_torque.append(bool(self.torque))
             if self.torque:
                 self._retarget()
         return OK
@@ -247,6 +250,7 @@ class SimServo(BusWatchdog, ServoPhysics):
         ga = self._goal_addr
         self.mem[ga:ga + self._goal_size] = data
         self.goal_history.append((self.clock(), goal))
+        self.goal_torque.append(bool(self.mem[self._torque_addr]))
         if self.mem[self._torque_addr]:
             self.target = self._goal_to_shaft(goal)
         return OK

@@ -125,11 +125,29 @@ def test_bus_errors_are_held_over_then_stop_the_run(rig):
     sup.start([0.0, 0.5, 0.0], rate_hz=100.0)
     faults.drop = 1.0                                      # every reply lost from now on
     for _ in range(3):
-        assert np.all(np.isnan(sup.read_present()))        # held over: a lost reading, not the end
-    with pytest.raises(SupervisorStop, match="4 cycles in a row failed"):
-        sup.read_present()
+        run(sup, clock, [0.0, 0.5, 0.0], 0.01)             # goals still go out (a sync write has no reply) ...
+        assert np.all(np.isnan(sup.read_present()))        # ... and a lost reading is held over, not the end
+    run(sup, clock, [0.0, 0.5, 0.0], 0.01)
+    with pytest.raises(SupervisorStop, match=r"stopped \(silent\): 4 readings in a row lost"):
+        sup.read_present()                                 # a servo that stays silent stops the run
     faults.drop = 0.0
     assert sup.stop() == []
+
+
+def test_an_unplugged_servo_is_held_then_re_enabled_when_it_answers_again(rig):
+    sim, group, sup, clock = rig(SafetyPolicy(on_fault="reenable", poll_hz=20.0, hold_timeout=2.0))
+    sup.start([0.0, 0.5, 0.0], rate_hz=100.0)
+    sim.unplug(2)
+    for _ in range(50):                                    # half a second without the knee
+        run(sup, clock, [0.0, 0.5, 0.0], 0.01)
+        sup.read_present()
+    assert "silent" in sup.counts and all(sim.servo(i).torque for i in (1, 3))
+    sim.plug(2)                                            # back, power-cycled: torque off
+    for _ in range(100):
+        run(sup, clock, [0.0, 0.5, 0.0], 0.01)
+        sup.read_present()
+    assert sup.counts["reenable"] == 1 and all(torques(sim))
+    sup.stop()
 
 
 def test_an_unreachable_servo_is_named_on_the_way_out(rig):
