@@ -5,6 +5,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
+from rig.errors import RigError, read_file
+
 from .errors import RobotError
 
 
@@ -24,18 +26,9 @@ def line_of(text: str, table: str, key: str | None = None) -> int | None:
 
 
 def read_text(path: Path, what: str = "profile file") -> str:
-    """A UTF-8 text file, or a RobotError that names it and says why not."""
+    """A UTF-8 text file, or a RobotError that names it (and the line of a stray byte) and says why not: rig's
+    reader, whose errors become this room's."""
     try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise RobotError(f"no such {what}", path) from None
-    except IsADirectoryError:
-        raise RobotError(f"is a directory, not a {what}", path) from None
-    except OSError as e:
-        raise RobotError(f"cannot read: {e.strerror}", path) from None
-    try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as e:
-        line = data.count(b"\n", 0, e.start) + 1
-        raise RobotError(f"not UTF-8 text (byte {data[e.start]:#04x}); save the {what} as UTF-8", path, line) \
-            from None
+        return read_file(path, what)
+    except RigError as e:
+        raise RobotError(e.message, e.file, e.line) from None
