@@ -72,3 +72,16 @@ def test_a_recorded_drive_replayed_sends_the_goals_it_recorded(cli, tmp_path):
     assert {"/robot/body/ticks", "/robot/joints", "/robot/goals", "/robot/tf", "/supervisor/events"} <= set(rec.topics)
     kinds = [e["kind"] if "kind" in e else e.get("message", "").split(":")[0] for e in rec.events]
     assert "start" in kinds and "safe state" in kinds
+
+
+def test_a_puppet_that_loses_replies_keeps_driving(cli, tmp_path):
+    # 5 % of the puppet's replies lost: each lost reading is a stale frame the supervisor holds over, not the end
+    arm = tmp_path / "lossy_arm.toml"
+    arm.write_text(open("profiles/sim_puppet_arm.toml").read().replace(
+        "ids=1-6", "ids=1-6&name=lossy&fault=drop%3D0.05%2Cseed%3D2"))
+    r = cli("drive", "profiles/sim_humanoid.toml", "--puppet", arm, "--duration", "2", "--json")
+    assert r.code == 0, r.err
+    out = r.json()
+    assert out["safe_state_ok"] and out["ticks"] + out["late_ticks"] >= 200
+    assert sim.bus_for_url("sim://feetech-sts?model=sts3215&ids=1-6&name=lossy&fault=drop%3D0.05%2Cseed%3D2"
+                           ).stats["dropped"] > 5
