@@ -1,4 +1,5 @@
-"""The realtime loop: sources -> stages (retarget, actuator mapping) -> sinks (motors, recorder, preview).
+"""The realtime loop: sources -> stages (retarget, actuator mapping) -> sinks (the supervised actuators, recorders,
+preview).
 
 Each tick the source gives a :class:`Frame` for the loop's clock time, every stage transforms it, and every sink
 takes it. The loop keeps a fixed period by sleeping to an absolute schedule; when a tick runs late it is counted
@@ -8,16 +9,15 @@ Timestamps are taken where the work happens, so the reported rate and jitter are
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable, Iterable, Protocol
 
 import numpy as np
 
 from rig.clip import Clip, Pose
+from robot.actuation import actuator_to_joint_rotations, joint_to_actuator_angles
 from robot.errors import LostReply
 from robot.profile import Profile
-
-from robot.actuation import actuator_to_joint_rotations, joint_to_actuator_angles
 
 
 @dataclass
@@ -113,44 +113,6 @@ class ActuatorStage:
 
 
 # --- sinks -------------------------------------------------------------------------------------------------------
-@dataclass
-class MotorSink:
-    """Sends each frame's angles through ``write`` (a MotorGroup's ``write(goal, clamp=True)``, which holds every
-    goal inside the joint limits and the slew limit) and keeps the tracking record."""
-
-    write: Callable[..., np.ndarray]
-    sent: list = field(default_factory=list)
-    asked: list = field(default_factory=list)
-
-    def __call__(self, frame: Frame) -> None:
-        self.asked.append(frame.angles)
-        self.sent.append(self.write(frame.angles, clamp=True))
-
-    @property
-    def clamped_fraction(self) -> float:
-        if not self.sent:
-            return 0.0
-        return float(np.mean(np.any(np.abs(np.array(self.sent) - np.array(self.asked)) > 1e-9, axis=1)))
-
-
-@dataclass
-class Recorder:
-    """Collects poses into a clip at the loop's rate."""
-
-    rate: float
-    poses: list = field(default_factory=list)
-
-    def __call__(self, frame: Frame) -> None:
-        self.poses.append(frame.pose)
-
-    def clip(self) -> Clip:
-        if not self.poses:
-            raise ValueError("nothing was recorded")
-        s = self.poses[0].skeleton
-        return Clip(s, np.stack([p.rotations for p in self.poses]), np.stack([p.root_position for p in self.poses]),
-                    self.rate)
-
-
 # --- the loop ----------------------------------------------------------------------------------------------------
 class SimulatedClock:
     """A clock that moves only when the loop sleeps: runs a loop as fast as the work allows, with every tick on

@@ -2,7 +2,8 @@ import numpy as np
 
 from rig import Clip, humanoid
 from rig.rotation import quat_from_axis_angle
-from retarget.loop import ClipSource, Frame, Loop, MotorSink, Recorder
+from retarget.drive import SupervisedSink
+from retarget.loop import ClipSource, Frame, Loop
 
 
 class FakeClock:
@@ -27,11 +28,13 @@ def _clip():
 
 def test_loop_plays_a_clip_on_schedule_and_records_it():
     clock = FakeClock()
-    rec = Recorder(rate=20)
-    stats = Loop(ClipSource(_clip()), sinks=[rec], rate_hz=20, clock=clock, sleep=clock.sleep).run(1.0)
+    poses = []
+    stats = Loop(ClipSource(_clip()), sinks=[lambda f: poses.append(f.pose)], rate_hz=20, clock=clock,
+                 sleep=clock.sleep).run(1.0)
     assert stats.ticks == 20 and stats.overruns == 0
     assert abs(stats.period_p50_ms - 50.0) < 1e-6 and abs(stats.rate_hz - 20) < 1.5
-    out = rec.clip()
+    s = poses[0].skeleton
+    out = Clip(s, np.stack([p.rotations for p in poses]), np.stack([p.root_position for p in poses]), 20)
     s = out.skeleton
     from rig.rotation import quat_to_axis_angle
     _, ang = quat_to_axis_angle(out.rotations[:, s.index("l_elbow")])
@@ -59,15 +62,15 @@ def test_late_ticks_are_counted_not_bunched():
     assert stats.period_p99_ms > 300
 
 
-def test_motor_sink_reports_what_the_safety_layer_changed():
-    sent = []
+def test_the_supervised_sink_reports_what_the_safety_layer_changed():
+    class Supervisor:   # stands in for robot.supervisor.Supervisor: clamps into [-1, 1], reads back zeros
+        def step(self, goal, fresh=True):
+            return np.clip(goal, -1, 1)
 
-    def write(goal, clamp):
-        g = np.clip(goal, -1, 1)
-        sent.append(g)
-        return g
+        def read_present(self):
+            return np.zeros(2)
 
-    sink = MotorSink(write)
+    sink = SupervisedSink(Supervisor())
     sink(Frame(0, angles=np.array([0.5, 0.2])))
     sink(Frame(0.01, angles=np.array([2.0, 0.2])))
-    assert sink.clamped_fraction == 0.5
+    assert sink.clamped_fraction == 0.5 and np.allclose(sink.sent[-1], [1.0, 0.2])
