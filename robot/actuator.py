@@ -135,6 +135,11 @@ class ActuatorGroup(ABC):
         if self.safe_state == "torque_off":
             self.disable()
 
+    def read_health(self) -> ActuatorState:
+        """What the supervisor polls: temperatures, voltages, error bits and faults (other fields may be NaN).
+        A group that can read these more cheaply than :meth:`read_state` overrides this."""
+        return self.read_state()
+
     def torque_enabled(self) -> np.ndarray:
         """(A,) 1.0 where an actuator reports torque on, 0.0 off, NaN where it did not answer."""
         return np.full(len(self.names), np.nan)

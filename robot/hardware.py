@@ -95,10 +95,16 @@ class Hardware(ActuatorGroup):
         return out
 
     def read_state(self) -> ActuatorState:
+        return self._gather_state("read_state")
+
+    def read_health(self) -> ActuatorState:
+        return self._gather_state("read_health")
+
+    def _gather_state(self, how: str) -> ActuatorState:
         n = len(self.names)
         out = ActuatorState.unknown(n, t=self.limits.clock())
         for g, idx in self.groups:
-            s = g.read_state()
+            s = getattr(g, how)()
             for key in ("position", "velocity", "effort", "temperature", "voltage", "error"):
                 getattr(out, key)[idx] = getattr(s, key)
             out.faults.update(s.faults)

@@ -147,10 +147,17 @@ class SerialGroup(ActuatorGroup):
 
     def read_state(self) -> ActuatorState:
         """Every Present_* register the servos have, in SI units (one group read each)."""
+        return self._state(("position", "velocity", "load", "voltage", "temperature", "error"))
+
+    def read_health(self) -> ActuatorState:
+        """Temperatures, voltages and error bits only: three group reads, not six."""
+        return self._state(("voltage", "temperature", "error"))
+
+    def _state(self, what) -> ActuatorState:
         t = self.limits.clock()
         table = self.bus.family.table
         present = self.bus.family.behaviour.present
-        state = ActuatorState.unknown(len(self.ids), self.read(), t)
+        state = ActuatorState.unknown(len(self.ids), self.read() if "position" in what else None, t)
         models = [get_model(j.model or protocol(self.bus.protocol).default_model) for j in self.joints]
 
         def per_servo(quantity, unit):
@@ -158,7 +165,7 @@ class SerialGroup(ActuatorGroup):
             return raw * np.array([m.units.get(unit, np.nan) for m in models])
 
         def has(quantity):
-            return present.get(quantity) in table
+            return quantity in what and present.get(quantity) in table
 
         if has("velocity"):
             state.velocity = per_servo("velocity", "velocity") * self.table.direction
@@ -169,7 +176,7 @@ class SerialGroup(ActuatorGroup):
             state.voltage = per_servo("voltage", "voltage")
         if has("temperature"):
             state.temperature = per_servo("temperature", "temperature")
-        if "Hardware_Error_Status" in table:
+        if "error" in what and "Hardware_Error_Status" in table:
             state.error = self.bus.sync_read(self.ids, "Hardware_Error_Status").astype(np.int64)
         else:
             state.error = np.array([self.bus.alarms.get(i, 0) for i in self.ids], np.int64)

@@ -200,10 +200,15 @@ class Supervisor:
 
     # -- polling
     def poll(self) -> None:
-        """Temperatures, voltages, error bits and torque of every actuator, against the policy."""
-        p = self.policy
-        # torque first, servo by servo (a lost reply is NaN, not a failed poll): a re-powered servo must be found
-        # even on a bus that loses a reply in every few group reads
+        """Torque, the servos' watchdog, then temperatures, voltages and error bits of every actuator (five group
+        reads on a serial bus), against the policy."""
+        self._poll_torque()
+        self._poll_watchdog()
+        self._poll_health()
+
+    def _poll_torque(self) -> None:
+        # servo by servo (a lost reply is NaN, not a failed poll): a re-powered servo must be found even on a bus
+        # that loses a reply in every few group reads
         try:
             torque = self.group.torque_enabled()
         except PortError as e:
@@ -211,10 +216,10 @@ class Supervisor:
         off = [n for n, v in zip(self.group.names, torque) if v == 0.0]
         if off and self.group.torque_on:
             self._fault("torque off", off, f"{', '.join(off)} found torque-off (power-cycled, or a brown-out)")
-            return
+
+    def _poll_watchdog(self) -> None:
         try:
             tripped = self.group.watchdog_tripped() if hasattr(self.group, "watchdog_tripped") else []
-            state = self.group.read_state()
         except PortError as e:
             self._stop("bus lost", str(e))
         except (NoReply, BusError) as e:
@@ -222,6 +227,15 @@ class Supervisor:
             return
         if tripped:
             self._watchdog(tripped)
+
+    def _poll_health(self) -> None:
+        p = self.policy
+        try:
+            state = self.group.read_health()
+        except PortError as e:
+            self._stop("bus lost", str(e))
+        except (NoReply, BusError) as e:
+            self._transient(e)
             return
         if state.faults:
             self._fault("alarm", list(state.faults), "; ".join(f"{k}: {v}" for k, v in state.faults.items()))
