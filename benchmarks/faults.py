@@ -37,15 +37,15 @@ PROFILE = ROOT / "profiles" / "sim_humanoid.toml"
 
 def recovery(kind: str) -> dict:
     """Cycles from one fault to the supervisor's 'ramped in' after it (the robot back at its source's pose)."""
-    from drivers.sim import SimBus  # noqa: F401
     from retarget.drive import AnglesSource, drive
     from robot.hardware import Hardware
-    from robot.sim_bus import simulated_bus
+    from robot.twin import simulated_twin, twin_buses
 
     prof = load_profile(PROFILE)
     prof = replace(prof, safety=replace(prof.safety, on_fault="reenable", poll_hz=10.0))
     clock = _Clock()
-    prof, bus = simulated_bus(prof, clock=clock, name=f"recover-{kind}")
+    prof = simulated_twin(prof, clock=clock)
+    (bus,) = twin_buses(prof).values()
     clock.bus = bus
     at = 1.0
     state = {"done": False}

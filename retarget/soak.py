@@ -14,7 +14,7 @@ import numpy as np
 
 from robot.hardware import Hardware
 from robot.profile import Profile
-from robot.sim_bus import simulated_bus
+from robot.twin import simulated_twin, twin_buses
 
 from .drive import AnglesSource, DriveRun, drive
 from .gait.robot import RobotGait
@@ -48,7 +48,8 @@ def soak(profile: Profile, seconds: float, *, faults: str = "drop=0.01,corrupt=0
     hz = float(rate_hz or profile.rate_hz)
     clock = _Clock()
     robot = replace(profile, safety=replace(profile.safety, on_fault="reenable"))
-    robot, bus = simulated_bus(robot, clock=clock, faults=faults)
+    robot = simulated_twin(robot, clock=clock, faults=faults)
+    (bus,) = twin_buses(robot).values()
     clock.bus = bus
     walk = RobotGait(robot).walk(duration=min(seconds, 10.0), rate=hz)
     reps = int(np.ceil(seconds / (len(walk.angles) / hz))) + 1

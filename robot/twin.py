@@ -16,8 +16,10 @@ from .errors import RobotError
 from .profile import CAN_PROTOCOLS, Profile
 
 
-def simulated_twin(profile: Profile, *, wire_timing: bool = False, faults: str = "") -> Profile:
-    """``profile`` with each serial bus on a fresh in-process simulated bus (``sim://`` URL, registered here)."""
+def simulated_twin(profile: Profile, *, wire_timing: bool = False, faults: str = "", clock=None) -> Profile:
+    """``profile`` with each serial bus on a fresh in-process simulated bus (``sim://`` URL, registered here).
+    ``clock`` runs those servos on a clock the caller hands over (simulated time: the groups and the loop must then
+    share it); :func:`twin_buses` gives the simulated buses."""
     import drivers.sim as sim   # the twin is the one place above drivers that builds simulators
 
     buses = {}
@@ -45,9 +47,22 @@ def simulated_twin(profile: Profile, *, wire_timing: bool = False, faults: str =
             query += f"&fault={quote(faults)}"
         url = f"sim://{spec.protocol}?{query}"
         sim.forget(url)             # a fresh twin each time: no state left from an earlier run
-        bus = sim.bus_for_url(url)
+        if clock is None:
+            bus = sim.bus_for_url(url)
+        else:
+            bus = sim.register(url, sim.SimBus(spec.protocol, main, ids, baud=spec.baud, clock=clock,
+                                               wire_timing=wire_timing, faults=faults or None))
         for a, m in zip(acts, models):
             if m != main:           # a mixed bus: the other models join the same simulated wire
                 bus.add_servo(a.id, m)
         buses[bname] = replace(spec, port=url)
     return replace(profile, buses=buses, name=f"{profile.name} (simulated twin)")
+
+
+def twin_buses(twin: Profile) -> dict:
+    """The simulated serial buses of a twin, by bus name (to move a puppet by hand, inject a fault, read what the
+    servos received)."""
+    import drivers.sim as sim
+
+    return {name: sim.bus_for_url(spec.port, create=False) for name, spec in twin.buses.items()
+            if spec.port.startswith("sim://")}
