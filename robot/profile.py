@@ -160,10 +160,10 @@ class _Checker:
         v = t[key]
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             self.fail(f"{table}.{key} must be a number, got {v!r}", table, key)
+        if not math.isfinite(v):   # before the whole-number check: int(inf) raises
+            self.fail(f"{table}.{key} must be a finite number, got {v!r}", table, key)
         if integer and v != int(v):
             self.fail(f"{table}.{key} must be a whole number, got {v!r}", table, key)
-        if not math.isfinite(v):
-            self.fail(f"{table}.{key} must be a finite number, got {v!r}", table, key)
         if (v <= lo if lo_open else v < lo) or v > hi:
             rng = f"{'above' if lo_open else 'at least'} {lo:g}" + (f" and at most {hi:g}" if hi < math.inf else "")
             self.fail(f"{table}.{key} = {v!r} is out of range: it must be {rng}", table, key)
