@@ -85,6 +85,8 @@ class ServoPhysics:
             return
         self.last = now
         if dt <= 0:
+            if force:    # no time passed, but the shaft may have been set (by hand, a plant): show where it is
+                self._present()
             return
         vprof, amax, temp_limit, vmin, vmax_lim, speed_per_volt = self._cfg or self._config()
         volts = self.supply()

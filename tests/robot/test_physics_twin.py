@@ -201,3 +201,29 @@ def test_the_firmware_loop_is_ready_before_torque_comes_on(monkeypatch):
     assert isinstance(calls[0][2], float)                 # with the argument types every later call has
     assert all(isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1 and len(a) == 20
                for k, a in enumerate(calls[0]) if k != 2)
+
+
+def test_a_robot_set_down_in_a_pose_is_ramped_in_from_that_pose():
+    # physics_twin(start=) turns the shafts there by hand before any time has passed on the simulated clock: the
+    # servos' Present_Position must show it at once, or the enable reads the centre tick, the supervisor ramps in
+    # from the rest pose (straight legs) and the crouched robot is thrown up off its soles (it hopped 3.4 cm)
+    profile = load_profile(PROFILES / "sim_humanoid.toml")
+    crouch = np.zeros(len(profile.actuators))
+    for side in "lr":
+        crouch[profile.actuators.index(profile.actuator(f"{side}_hip_pitch"))] = -0.4
+        crouch[profile.actuators.index(profile.actuator(f"{side}_knee"))] = 0.8
+        crouch[profile.actuators.index(profile.actuator(f"{side}_ankle_pitch"))] = -0.4
+    clock = SimulatedClock()
+    twin = simulated_twin(profile, clock=clock)
+    plant, balance = physics_twin(profile, twin, clock=clock, start=crouch)
+    heights = []
+    plant.observers.append(lambda p: heights.append(float(p.data.xpos[1][2])))
+    with Hardware(twin, clock=clock) as hw:
+        assert hw.read() == pytest.approx(crouch, abs=2 / TPR)     # before torque: where the hand put the joints
+        hw.enable()
+        for _ in range(100):
+            clock.sleep(0.01)
+            hw.write(crouch)
+            assert hw.read() == pytest.approx(crouch, abs=0.05)   # never ramped away from the pose it stood in
+    assert not balance.fell
+    assert max(heights) - min(heights) < 0.002                     # set down, not thrown
