@@ -125,6 +125,9 @@ class SupervisedSink:
         self.times.append(frame.t)
         present = self.supervisor.read_present()
         self.present.append(present)
+        observe = getattr(self.stabilize, "observe", None)
+        if observe is not None:         # a stabiliser that closes its loop on the pose read back
+            observe(present)
         if self.on_tick is not None:
             self.on_tick(frame, sent, present)
 
@@ -167,7 +170,7 @@ def drive(robot: ActuatorGroup, source: Source, *, rate_hz: float, duration: flo
     tick's goal as sent and the pose read back (a recorder's hooks). ``clock``/``sleep`` run the whole drive on
     another clock (a :class:`~retarget.loop.SimulatedClock` for simulations and tests; the robot's groups and the
     simulated servos must then share it). ``stabilize(t, goal) -> goal`` corrects each fresh goal before the
-    supervisor checks it (:class:`~retarget.stabilizer.AnkleStabilizer`)."""
+    supervisor checks it (:class:`~retarget.stabilizer.Stabilizer`)."""
     timing = {k: v for k, v in (("clock", clock), ("sleep", sleep)) if v is not None}
     sup = Supervisor(robot, policy, say=say, read=read, **timing)
     try:

@@ -33,9 +33,23 @@ touchdown at -45 mrad of pitch); once the soles no longer roll, those touchdowns
 the knee's sag given back they land at -39 mrad and the least margin rises 7.8 -> 10.3 mm at 0.1 m/s, 9.3 -> 14.7
 mm at 0.13. A share, not all: from ~0.5 of it the soles roll onto their edges again (RESULTS.md session 6).
 
+With ``level`` > 0 it also levels each sole in the air to the one on the ground, from the pose read back (the
+drive's sink hands each tick's read to :meth:`Stabilizer.observe`; no extra bus traffic). A foot the plan has
+more than LEVEL_LIFT above the other is in the air; the legs' FK (:class:`~.leg_chains.LegChains`, ~0.2 ms) gives
+its sole's roll seen from the standing sole, from the angles read back and from the plan's, and an integrator
+turns its ankle roll until the two agree (``level`` of the difference per LEVEL_TIME); once the plan puts it down
+the correction fades over LEVEL_FADE::
+
+    ankle roll goal += -(integral of level / LEVEL_TIME x (roll read back - roll planned) dt)   (|.| <= ``limit``)
+
+Why: the stance hip's roll correction above, and its sag, tilt the pelvis, and the swing leg hangs from it: on the
+fast walk (shaped swing, knee 1.1) the swing soles landed 1-2 deg rolled onto an edge, and the impact on one
+corner is where the least margin was (RESULTS.md, session 7). Roll only: levelled in pitch too, to a standing sole
+that is itself tipping onto its toe before it lifts, the landing foot came down toes first (1.5 deg).
+
 The profile's ``[walk]`` table switches and tunes it (robot.profile checks the values, file:line): ``stabilizer =
 false`` turns it off; ``stabilizer_gain`` (rad/m), ``stabilizer_time`` (s), ``stabilizer_limit`` (rad),
-``stabilizer_knee`` (share, 0 leaves the knees alone). It runs where the ankle roll servos report a torque;
+``stabilizer_knee`` (share, 0 leaves the knees alone), ``stabilizer_level`` (share, 0: no levelling). It runs where the ankle roll servos report a torque;
 elsewhere it stays off with a note.
 """
 from __future__ import annotations
@@ -55,9 +69,14 @@ TIME = 0.1          # s, the low-pass on the measured torque (0.03 s rings at 0.
 LIMIT = 0.1         # rad, the largest correction of a goal
 KNEE = 0.3          # share of the knee's sag given back (0.2 .. 0.4 measured; 0.5 rolls a sole at 0.2 m/s asked)
 KNEE_TIME = 0.05    # s, the low-pass on the knee torque
+LEVEL = 0.2         # share of a swinging sole's measured roll the levelling removes per LEVEL_TIME (0: off); 0.15
+                    # and 0.3 did worse on the fast walk (RESULTS.md session 7), the trapezoid walk is indifferent
+LEVEL_TIME = 0.05   # s, the levelling's integrator time at share 1
+LEVEL_LIFT = 0.002  # m, a foot planned this much above the other is in the air: its sole is levelled
+LEVEL_FADE = 0.1    # s, over which a landed foot's levelling fades back to the plan
 GRAVITY = 9.81
 #: the profile's [walk] keys this module reads (the gait leaves them alone)
-KEYS = ("stabilizer", "stabilizer_gain", "stabilizer_time", "stabilizer_limit", "stabilizer_knee")
+KEYS = ("stabilizer", "stabilizer_gain", "stabilizer_time", "stabilizer_limit", "stabilizer_knee", "stabilizer_level")
 #: H-Anim joints: the leg's ankle and hip, by side; z is the roll axis (about forward)
 LEGS = (("l_talocrural", "l_hip"), ("r_talocrural", "r_hip"))
 KNEES = ("l_knee", "r_knee")
@@ -70,6 +89,7 @@ class Settings:
     time: float = TIME
     limit: float = LIMIT
     knee: float = KNEE
+    level: float = LEVEL
 
     @classmethod
     def of(cls, profile: Profile) -> "Settings":
@@ -77,7 +97,7 @@ class Settings:
         w = profile.walk
         s = cls(enabled=bool(w.get("stabilizer", True)), gain=float(w.get("stabilizer_gain", GAIN)),
                 time=float(w.get("stabilizer_time", TIME)), limit=float(w.get("stabilizer_limit", LIMIT)),
-                knee=float(w.get("stabilizer_knee", KNEE)))
+                knee=float(w.get("stabilizer_knee", KNEE)), level=float(w.get("stabilizer_level", LEVEL)))
         s.check()
         return s
 
@@ -90,6 +110,8 @@ class Settings:
             raise RetargetError(f"stabilizer limit must lie in 0..0.5 rad, got {self.limit}")
         if not (math.isfinite(self.knee) and 0 <= self.knee <= 1):
             raise RetargetError(f"stabilizer knee share must lie in 0..1, got {self.knee}")
+        if not (math.isfinite(self.level) and 0 <= self.level <= 1):
+            raise RetargetError(f"stabilizer level share must lie in 0..1, got {self.level}")
 
 
 def _roll(profile: Profile, joint: str) -> tuple[int, float] | None:
@@ -151,6 +173,12 @@ class Stabilizer:
         self.knee_correction = np.zeros(len(self.knees))
         self.reads = self.lost = 0
         self.peak = 0.0
+        # the swing soles' levelling: each leg's ankle roll actuator (index, axis sense), the legs' FK
+        self.chains = self.level_acts = self.level_sense = None
+        self.present = None
+        self.level_roll = np.zeros(2)                # rad about each foot's +Z (forward), left then right
+        if self.settings.level > 0:
+            self._level_setup(profile)
 
     def __call__(self, t: float, goal: np.ndarray) -> np.ndarray:
         s = self.settings
@@ -169,10 +197,56 @@ class Stabilizer:
         self.knee_correction = np.clip(s.knee * self.knee_torque / self.knee_stiffness, -s.limit, s.limit)
         self.peak = max(self.peak, float(np.abs(np.concatenate([self.correction, self.knee_correction])).max()))
         out = np.array(goal, float)
-        for idx, corr in ((self.hips, self.correction), (self.knees, self.knee_correction)):
+        fixes = [(self.hips, self.correction), (self.knees, self.knee_correction)]
+        if self.chains is not None:
+            fixes.append(self._level(goal))
+        for idx, corr in fixes:
             if np.all(np.isfinite(out[idx])):      # a non-finite goal is the supervisor's to refuse
                 out[idx] = np.clip(out[idx] + corr, self.lower[idx], self.upper[idx])
         return out
+
+    def observe(self, present: np.ndarray) -> None:
+        """The pose read back after a tick's goals (the drive's sink calls this): what the levelling measures."""
+        p = np.asarray(present, float)
+        if np.all(np.isfinite(p)):
+            self.present = p
+
+    def _level_setup(self, profile: Profile) -> None:
+        from .leg_chains import LegChains
+
+        rolls = [_roll(profile, ankle) for ankle, _ in LEGS]
+        if any(r is None for r in rolls):
+            return                       # a foot it cannot roll: no levelling
+        try:
+            self.chains = LegChains(profile)
+        except ValueError:
+            return
+        self.level_acts = np.array([r[0] for r in rolls], int)
+        self.level_sense = np.array([r[1] for r in rolls], float)
+
+    def _level(self, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(ankle roll actuator indices, corrections): each sole planned in the air turned about its forward axis,
+        by an integrator on its roll from the other sole read back against the roll the plan gives it, until it is
+        as the plan has it; a sole planned on the ground lets its correction fade over LEVEL_FADE."""
+        from .leg_chains import tilt
+
+        s = self.settings
+        g = np.asarray(goal, float)
+        if self.present is not None and np.all(np.isfinite(g)):
+            planned, low = self.chains.feet(g)
+            seen, _ = self.chains.feet(self.present)
+            rate = s.level * self.dt / LEVEL_TIME
+            for leg in (0, 1):
+                other = 1 - leg
+                if low[leg] - low[other] > LEVEL_LIFT:
+                    err = tilt(seen[leg], seen[other])[1] - tilt(planned[leg], planned[other])[1]
+                    self.level_roll[leg] = float(np.clip(self.level_roll[leg] + rate * err, -s.limit, s.limit))
+                else:
+                    self.level_roll[leg] *= max(0.0, 1.0 - self.dt / LEVEL_FADE)
+        # left side up (roll > 0) is undone about -Z
+        corr = -self.level_sense * self.level_roll
+        self.peak = max(self.peak, float(np.abs(self.level_roll).max()))
+        return self.level_acts, corr
 
     def summary(self) -> dict:
         return {"stabilizer_reads": self.reads, "stabilizer_lost_reads": self.lost,

@@ -98,6 +98,7 @@ WALK_NUMBERS = {
     "stabilizer_time": (0.0, 1.0, True),         # s
     "stabilizer_limit": (0.0, 0.5, False),       # rad
     "stabilizer_knee": (0.0, 1.0, False),        # share of each knee servo's sag under its torque given back
+    "stabilizer_level": (0.0, 1.0, False),       # share of a swinging sole's measured roll levelled away per 0.05 s
 }
 #: [walk] switches: key -> what it turns on
 WALK_SWITCHES = {"stabilizer": "the balance stabiliser on robot walks whose ankle servos report a torque",

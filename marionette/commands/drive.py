@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import math
 import sys
+import time
 from pathlib import Path
 from typing import List, Optional
 
@@ -111,8 +112,18 @@ def drive_cmd(profile: Optional[Path] = typer.Argument(None, help="Robot profile
         from retarget.gait.robot import RobotGait
 
         path = GaitPath.arc(turn_radius, 0.0) if turn_radius is not None else None
-        rw = RobotGait(robot).walk(speed=speed, step_length=step_length, cadence=cadence,
-                                   duration=duration if duration is not None else 10.0, rate=hz, path=path)
+        if sys.stderr.isatty():      # a swing shaped for the servos can take tens of seconds to plan
+            print("planning the walk (every servo's speed and torque checked before anything is sent) ...",
+                  end="", file=sys.stderr, flush=True)
+        began = time.perf_counter()
+        try:
+            rw = RobotGait(robot).walk(speed=speed, step_length=step_length, cadence=cadence,
+                                       duration=duration if duration is not None else 10.0, rate=hz, path=path)
+        finally:
+            if sys.stderr.isatty():
+                print("\r\033[K", end="", file=sys.stderr, flush=True)
+        if sys.stderr.isatty():
+            say(f"planned the walk in {time.perf_counter() - began:.1f} s")
         for note in rw.notes:
             say(f"note: {note}")
         summary = drive_profile(robot, angles=rw.angles, walk=True, **kw)

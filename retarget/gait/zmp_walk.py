@@ -201,8 +201,9 @@ def zmp_robot_walk(gait, *, speed=None, step_length=None, cadence=None, t_ds=Non
         # walk: otherwise a faster request would bisect to different, and at times slower, midpoints)
         lo_v = tm.speed_mps
         hi_v = min(asked.speed_mps, 2.5 * lo_v)
-        for _ in range(5):
-            v = 0.5 * (lo_v + hi_v)
+        for k in range(6):
+            # the speed asked itself first (in longer steps it may need no slowing at all), then the bisection
+            v = hi_v if k == 0 else 0.5 * (lo_v + hi_v)
             found = None
             for share_f in (0.85, 0.72, 0.6):
                 base = gait.timing(speed=v, t_ds=t_ds)
@@ -220,6 +221,8 @@ def zmp_robot_walk(gait, *, speed=None, step_length=None, cadence=None, t_ds=Non
             else:
                 (tm, zp, ratio, worst), lo_v = found, v
                 stretched = tm
+                if k == 0:
+                    break
     if probe(tm) < duration:
         # the whole walk, judged as the short one was; where its steps ask more than the short one's, the search
         # again on whole walks
@@ -235,8 +238,12 @@ def zmp_robot_walk(gait, *, speed=None, step_length=None, cadence=None, t_ds=Non
                         f"steps/min: started from {capped:.0f}")
     if tm is not asked:
         what = "torque" if torque_bound else "max_velocity"
-        notes.append(f"cadence lowered from {asked.cadence_spm:.0f} to {tm.cadence_spm:.0f} steps/min (speed "
-                     f"{asked.speed_mps:.3f} -> {tm.speed_mps:.3f} m/s) for {binding}'s {what}"
+        kept = abs(tm.speed_mps - asked.speed_mps) < 1e-9
+        d = 3 if f"{asked.speed_mps:.3f}" != f"{tm.speed_mps:.3f}" else 4     # a slowing that 3 digits hide
+        speed_note = ("the speed kept" if kept else
+                      f"speed {asked.speed_mps:.{d}f} -> {tm.speed_mps:.{d}f} m/s")
+        notes.append(f"cadence lowered from {asked.cadence_spm:.0f} to {tm.cadence_spm:.0f} steps/min ({speed_note}) "
+                     f"for {binding}'s {what}"
                      + (f", in longer steps ({tm.step_length_m * 100:.1f} cm) than the step relation's"
                         if stretched is not None else ""))
     # the goals sent: the planned pose plus the sag each stance hip's roll servo will give under its load (the

@@ -61,10 +61,13 @@ def test_the_stabilizer_keeps_the_stance_soles_off_their_edges_in_the_twin(profi
     assert margins[False].min() < 0.002
     assert margins[True].min() > 0.008
     assert np.percentile(margins[True], 5) > np.percentile(margins[False], 5) + 0.003
-    # it moved only the hip rolls and the knees, and only by a few hundredths of a radian
+    # it moved only the hip rolls and the knees (and, levelling the soles in the air, the ankle rolls), and only by
+    # a few hundredths of a radian
     diff = np.abs(runs[True].asked - np.asarray(rw.angles)[: len(runs[True].asked)])
+    level = Settings.of(profile).level > 0
     moved = [k for k, a in enumerate(profile.actuators)
-             if a.joint in ("l_hip", "r_hip") and a.axis == "z" or a.joint in ("l_knee", "r_knee")]
+             if a.joint in ("l_hip", "r_hip") and a.axis == "z" or a.joint in ("l_knee", "r_knee")
+             or level and a.joint in ("l_talocrural", "r_talocrural") and a.axis == "z"]
     others = np.setdiff1d(np.arange(len(profile.actuators)), moved)
     ramp = int(0.5 * profile.rate_hz)        # the supervisor's ramp-in from the present pose comes first
     assert diff[ramp:, others].max() < 1e-9
