@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from rig.rotation import axis_matrix
 from robot.profile import Profile
 
 #: H-Anim joints of each leg, hip to toes, and its sole's sites
@@ -40,23 +39,46 @@ class LegChains:
             self.sites.append([(idx.index(sites[s].joint), np.asarray(sites[s].offset, float)) for s in soles])
         if len(parents) != 1:
             raise ValueError(f"{profile.name}: the hips do not share a parent joint")
+        flat = [a for leg in self.joints for acts in leg for a in acts]      # in the order feet() chains them
+        self._acts = tuple(np.array([a[i] for a in flat], dtype=int if i < 2 else float) for i in range(3))
 
     def feet(self, angles) -> tuple[np.ndarray, np.ndarray]:
         """(foot rotations (2, 3, 3), the lowest of each sole's heel and toe's heights (2,), m), left then right,
         in the hips' parent's frame (H-Anim: +Y up)."""
         angles = np.asarray(angles, float)
+        k, axis, sign = self._acts
+        turns = _axis_matrices(axis, sign * angles[k])      # every leg actuator's rotation, in one go
         rots, low = np.empty((2, 3, 3)), np.empty(2)
+        n = 0
         for leg in range(2):
             r, p = np.eye(3), np.zeros(3)
             frames = []
             for acts, off in zip(self.joints[leg], self.offsets[leg]):
                 p = p + r @ off
-                for k, axis, sign in acts:
-                    r = r @ axis_matrix(axis, sign * angles[k])
+                for _ in acts:
+                    r = r @ turns[n]
+                    n += 1
                 frames.append((r, p))
             rots[leg] = frames[2][0]
             low[leg] = min(float((frames[j][1] + frames[j][0] @ o)[1]) for j, o in self.sites[leg])
         return rots, low
+
+
+def _axis_matrices(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) rotations about coordinate axes ``axis`` (N,) by ``angle`` (N,) (rig.rotation.axis_matrix's)."""
+    c, s = np.cos(angle), np.sin(angle)
+    m = np.zeros((len(axis), 3, 3))
+    rows = np.arange(len(axis))
+    i, j = _OTHER[axis, 0], _OTHER[axis, 1]
+    m[rows, axis, axis] = 1.0
+    m[rows, i, i] = c
+    m[rows, j, j] = c
+    m[rows, i, j] = -s
+    m[rows, j, i] = s
+    return m
+
+
+_OTHER = np.array([(1, 2), (2, 0), (0, 1)])
 
 
 def tilt(rot: np.ndarray, ref: np.ndarray) -> tuple[float, float]:

@@ -33,7 +33,7 @@ from .footsteps import FootPlan, plan_footsteps, support_margin, zmp_reference
 from .joint_swing import joint_space_swing
 from .params import GaitTiming
 from .path import Path
-from .phases import FLAT, LEFT, RIGHT, SWING
+from .phases import FLAT, LEFT, RIGHT
 from .servo_torque import drive_figures
 from .swing import FootTrack, foot_tracks
 from .zmp_preview import preview_gains, track
