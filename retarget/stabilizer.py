@@ -49,8 +49,8 @@ that is itself tipping onto its toe before it lifts, the landing foot came down 
 
 The profile's ``[walk]`` table switches and tunes it (robot.profile checks the values, file:line): ``stabilizer =
 false`` turns it off; ``stabilizer_gain`` (rad/m), ``stabilizer_time`` (s), ``stabilizer_limit`` (rad),
-``stabilizer_knee`` (share, 0 leaves the knees alone), ``stabilizer_level`` (share, 0: no levelling). It runs where the ankle roll servos report a torque;
-elsewhere it stays off with a note.
+``stabilizer_knee`` (share, 0 leaves the knees alone), ``stabilizer_level`` (share, 0: no levelling). It runs
+where the ankle roll servos report a torque; elsewhere it stays off with a note.
 """
 from __future__ import annotations
 
@@ -62,6 +62,7 @@ import numpy as np
 from robot.profile import Profile
 
 from .errors import RetargetError
+from .leg_chains import LegChains, tilt
 
 #: defaults: what the shipped humanoid is measured with (benchmarks/RESULTS.md, session 6)
 GAIN = 1.0          # rad of hip roll per m of centre-of-pressure offset (0.015 rad for 15 mm); 1.5 rings at 0.1 m/s
@@ -76,7 +77,8 @@ LEVEL_LIFT = 0.002  # m, a foot planned this much above the other is in the air:
 LEVEL_FADE = 0.1    # s, over which a landed foot's levelling fades back to the plan
 GRAVITY = 9.81
 #: the profile's [walk] keys this module reads (the gait leaves them alone)
-KEYS = ("stabilizer", "stabilizer_gain", "stabilizer_time", "stabilizer_limit", "stabilizer_knee", "stabilizer_level")
+KEYS = ("stabilizer", "stabilizer_gain", "stabilizer_time", "stabilizer_limit", "stabilizer_knee",
+        "stabilizer_level")
 #: H-Anim joints: the leg's ankle and hip, by side; z is the roll axis (about forward)
 LEGS = (("l_talocrural", "l_hip"), ("r_talocrural", "r_hip"))
 KNEES = ("l_knee", "r_knee")
@@ -212,8 +214,6 @@ class Stabilizer:
             self.present = p
 
     def _level_setup(self, profile: Profile) -> None:
-        from .leg_chains import LegChains
-
         rolls = [_roll(profile, ankle) for ankle, _ in LEGS]
         if any(r is None for r in rolls):
             return                       # a foot it cannot roll: no levelling
@@ -228,8 +228,6 @@ class Stabilizer:
         """(ankle roll actuator indices, corrections): each sole planned in the air turned about its forward axis,
         by an integrator on its roll from the other sole read back against the roll the plan gives it, until it is
         as the plan has it; a sole planned on the ground lets its correction fade over LEVEL_FADE."""
-        from .leg_chains import tilt
-
         s = self.settings
         g = np.asarray(goal, float)
         if self.present is not None and np.all(np.isfinite(g)):
