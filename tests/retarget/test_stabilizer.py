@@ -49,15 +49,15 @@ def _walk_in_twin(profile, angles, stabilized: bool):
 
 
 def test_the_stabilizer_keeps_the_stance_soles_off_their_edges_in_the_twin(profile):
-    rw = RobotGait(profile).walk(speed=0.2, duration=10.0)     # slowed for torque to ~0.13 m/s, 16 steps
+    rw = RobotGait(profile).walk(speed=0.2, duration=10.0)     # slowed for torque to ~0.144 m/s, 14 steps
     margins, runs = {}, {}
     for on in (False, True):
         balance, run, stab = _walk_in_twin(profile, rw.angles, on)
         assert not balance.fell
         margins[on], runs[on] = np.array(balance.margins), run
     # without it a stance sole rolls onto its outer edge (the centre of pressure on a two-corner contact; measured
-    # 0.0 mm), with it the centre of pressure stays clear of every edge (measured 12.3 mm, 5th percentile 24.9 mm
-    # against 18.2)
+    # 0.0 mm), with it the centre of pressure stays clear of every edge (measured 17.7 mm, 5th percentile 24.2 mm
+    # against 17.0; session 6, before the set-down fix: 12.3, 24.9 against 18.2)
     assert margins[False].min() < 0.002
     assert margins[True].min() > 0.008
     assert np.percentile(margins[True], 5) > np.percentile(margins[False], 5) + 0.003

@@ -92,7 +92,7 @@ def test_the_shipped_soles_keep_the_centre_of_pressure_off_their_edges(profile):
     plant, balance = _drive(profile, rw.angles)
     assert not balance.fell
     margins = np.array(balance.margins)
-    assert np.mean(margins < 0.001) < 0.01           # measured 0.004 (human feet, bare: 0.25)
+    assert np.mean(margins < 0.001) < 0.01           # measured 0.0008 (0.004 before the set-down fix; human feet: 0.25)
     assert np.percentile(margins, 5) > 0.01          # measured 17 mm (human feet: ~7 mm)
 
 
