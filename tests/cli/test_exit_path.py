@@ -61,9 +61,13 @@ def test_every_signal_storm_leaves_every_servo_torque_off(robot_on_a_pty, storm)
 
 
 def _as_a_background_job():
-    # what a non-interactive shell does to a `cmd &` job (and nohup to SIGHUP): the child inherits these ignored
+    # what a non-interactive shell does to a `cmd &` job: the child inherits these ignored (nohup would also ignore
+    # SIGHUP, which marionette then keeps ignoring, as asked; this job's SIGTERM and SIGHUP are at their defaults,
+    # whatever the test runner was started under)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGQUIT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGHUP, signal.SIG_DFL)
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])
