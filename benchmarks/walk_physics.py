@@ -21,7 +21,6 @@ Each walk is driven as ``drive --walk`` drives it: with the profile's balance st
 
     .venv/bin/python benchmarks/walk_physics.py [--profile P] [--speeds 0.05,0.1,...] [--p-gains profile,3000]
         [--no-stabilizer] [--shaped-swing]
-        [--shaped-swing]
 """
 from __future__ import annotations
 

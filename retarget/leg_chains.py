@@ -81,11 +81,10 @@ def _axis_matrices(axis: np.ndarray, angle: np.ndarray) -> np.ndarray:
 _OTHER = np.array([(1, 2), (2, 0), (0, 1)])
 
 
-def tilt(rot: np.ndarray, ref: np.ndarray) -> tuple[float, float]:
-    """(pitch, roll) rad of the foot at ``rot`` seen from the foot at ``ref`` (3, 3 each): pitch > 0 toe up, roll > 0
-    its left side up (H-Anim: +X left, +Z forward)."""
-    rel = ref.T @ rot
-    return float(np.arcsin(np.clip(rel[1, 2], -1.0, 1.0))), float(np.arcsin(np.clip(rel[1, 0], -1.0, 1.0)))
+def roll(rot: np.ndarray, ref: np.ndarray) -> float:
+    """rad the foot at ``rot`` is rolled seen from the foot at ``ref`` (3, 3 each): > 0 its left side up (H-Anim:
+    +X left)."""
+    return float(np.arcsin(np.clip((ref.T @ rot)[1, 0], -1.0, 1.0)))
 
 
-__all__ = ["LegChains", "tilt"]
+__all__ = ["LegChains", "roll"]

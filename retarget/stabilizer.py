@@ -35,7 +35,7 @@ mm at 0.13. A share, not all: from ~0.5 of it the soles roll onto their edges ag
 
 With ``level`` > 0 it also levels each sole in the air to the one on the ground, from the pose read back (the
 drive's sink hands each tick's read to :meth:`Stabilizer.observe`; no extra bus traffic). A foot the plan has
-more than LEVEL_LIFT above the other is in the air; the legs' FK (:class:`~.leg_chains.LegChains`, ~0.2 ms) gives
+more than LEVEL_LIFT above the other is in the air; the legs' FK (:class:`~.leg_chains.LegChains`, ~0.1 ms) gives
 its sole's roll seen from the standing sole, from the angles read back and from the plan's, and an integrator
 turns its ankle roll until the two agree (``level`` of the difference per LEVEL_TIME); once the plan puts it down
 the correction fades over LEVEL_FADE::
@@ -62,7 +62,7 @@ import numpy as np
 from robot.profile import Profile
 
 from .errors import RetargetError
-from .leg_chains import LegChains, tilt
+from .leg_chains import LegChains, roll
 
 #: defaults: what the shipped humanoid is measured with (benchmarks/RESULTS.md, session 6)
 GAIN = 1.0          # rad of hip roll per m of centre-of-pressure offset (0.015 rad for 15 mm); 1.5 rings at 0.1 m/s
@@ -232,12 +232,14 @@ class Stabilizer:
         g = np.asarray(goal, float)
         if self.present is not None and np.all(np.isfinite(g)):
             planned, low = self.chains.feet(g)
-            seen, _ = self.chains.feet(self.present)
+            seen = None                  # the pose read back, only while a foot is planned in the air
             rate = s.level * self.dt / LEVEL_TIME
             for leg in (0, 1):
                 other = 1 - leg
                 if low[leg] - low[other] > LEVEL_LIFT:
-                    err = tilt(seen[leg], seen[other])[1] - tilt(planned[leg], planned[other])[1]
+                    if seen is None:
+                        seen, _ = self.chains.feet(self.present)
+                    err = roll(seen[leg], seen[other]) - roll(planned[leg], planned[other])
                     self.level_roll[leg] = float(np.clip(self.level_roll[leg] + rate * err, -s.limit, s.limit))
                 else:
                     self.level_roll[leg] *= max(0.0, 1.0 - self.dt / LEVEL_FADE)

@@ -96,7 +96,7 @@ class ZmpWalker:
         self.sole_sites = {leg: [site_names.index(n) for n in FEET[leg][:2]] for leg in FEET}
         for leg, joints in LEG_JOINTS.items():
             acts = [profile.actuators[c] for c in self.cols[leg]]
-            self.pitch_sign[leg] = np.array([-1.0 if a.axis.startswith("-") else 1.0 for a in acts])
+            self.pitch_sign[leg] = np.array([a.axis_sign for a in acts])
             pick = [[i for i, a in enumerate(acts) if a.joint == j and a.axis.lstrip("-") == "x"] for j in joints]
             # one pitch servo on each of hip, knee and ankle: the shaped swing; any other build keeps the trapezoid
             self.pitch_cols[leg] = tuple(p[0] for p in pick) if all(len(p) == 1 for p in pick) else ()
@@ -217,12 +217,6 @@ class ZmpWalker:
         com = np.einsum("k,fki->fi", self.mass_w, np.concatenate([wt, sites], axis=1))
         return wt, sites, com
 
-    def joint_space_swing(self, angles: np.ndarray, tracks: dict, rate: float, root: np.ndarray, yaw: np.ndarray,
-                          **kw):
-        """(angles, legs' local rotations), every swing re-planned in servo angles (:func:`.joint_swing.
-        joint_space_swing`)."""
-        return joint_space_swing(self, angles, tracks, rate, root, yaw, **kw)
-
     # --- the standing pose -----------------------------------------------------------------------------------
     def _stand(self):
         """Root height, the root's offset from the CoM, the CoM height and the CoM's response to the root."""
@@ -283,11 +277,12 @@ class ZmpWalker:
              joint_swing: bool = True, zmp_roll: float = ZMP_ROLL, zmp_margin: float = 0.01,
              swing_shape: str = "torque", torque_share: float = 0.8, shaped_swing: bool = False) -> ZmpPlan:
         """One walk from standing to standing (see the module docstring). ``joint_swing``: each swing leg's servos
-        move between their take-off and landing angles on a minimum-jerk curve (:meth:`joint_space_swing`) rather
-        than following the sole's Cartesian track through the IK. ``zmp_roll``: how far the ZMP reference rolls
-        along each supporting sole (:func:`~.footsteps.zmp_reference`), kept ``zmp_margin`` m from its ends.
+        move between their take-off and landing angles (:func:`.joint_swing.joint_space_swing`: a velocity trapezoid,
+        or shaped for the servos) rather than following the sole's Cartesian track through the IK. ``zmp_roll``: how
+        far the ZMP reference rolls along each supporting sole (:func:`~.footsteps.zmp_reference`), kept
+        ``zmp_margin`` m from its ends.
         ``swing_shape``: the soles' Cartesian tracks (:data:`~.swing.SHAPES`). ``torque_share``, ``shaped_swing``:
-        how the servo-angle swing is shaped (:meth:`joint_space_swing`)."""
+        how the servo-angle swing is shaped (:func:`.joint_swing.joint_space_swing`)."""
         if turn and not self.hip_yaw:
             raise RetargetError(f"profile {self.profile.name!r} has no hip yaw servos: it cannot turn its feet")
         nf = int(round(duration * rate)) + 1
@@ -330,14 +325,14 @@ class ZmpWalker:
             sub = np.append(sub, nf - 1)
         angles, ok, q = self.solve(root, yaw, tracks)
         if joint_swing:
-            angles, q = self.joint_space_swing(angles, tracks, rate, root, yaw, **swing)
+            angles, q = joint_space_swing(self, angles, tracks, rate, root, yaw, **swing)
         com1 = self.body({leg: ql[sub] for leg, ql in q.items()}, root[sub], yaw[sub])[2]
         for k, axis in ((0, 0), (1, 2)):
             err = np.interp(t, t[sub], com1[:, axis] - com_plan[sub, k])
             root[:, axis] -= err / self.com_gain
         angles, ok, q = self.solve(root, yaw, tracks)
         if joint_swing:
-            angles, q = self.joint_space_swing(angles, tracks, rate, root, yaw, **swing)
+            angles, q = joint_space_swing(self, angles, tracks, rate, root, yaw, **swing)
         pos, sites, com = self.body(q, root, yaw)
         clip = Clip(self.skeleton, self.rotations(q, yaw), root, rate, meta={"generator": "retarget.gait.robot_walk"})
         grounded = {leg: tracks[leg].grounded for leg in tracks}

@@ -71,29 +71,26 @@ def lift_bump(u: np.ndarray) -> np.ndarray:
     return 64.0 * w * w * w
 
 
-def velocity_trapezoid(u: np.ndarray, travel, v0, v1, ramp: float = 0.25, ramp_end: float | None = None) -> np.ndarray:
+def velocity_trapezoid(u: np.ndarray, travel, v0, v1, ramp: float = 0.25) -> np.ndarray:
     """Positions (F, J) at swing progress ``u`` (F,) in [0, 1] of joints that travel ``travel`` (J,) over the swing,
     starting at speed ``v0`` and ending at ``v1`` (J,, in travel per whole swing): the speed changes from ``v0`` to
-    a level peak on a raised cosine over the first ``ramp`` of the swing and from it to ``v1`` over the last
-    ``ramp_end`` (default ``ramp``).
+    a level peak on a raised cosine over the first ``ramp`` of the swing and from it to ``v1`` over the last.
     Why this shape for a servo: its torque falls along the torque-speed line as it speeds up, so it should do its
     accelerating at low speed (the ramps) and then coast at the lowest peak speed that covers the travel; the stance
     leg's speed at take-off and landing is matched, so no jump in speed (a spike of torque) at either end."""
     u = np.clip(np.asarray(u, float), 0.0, 1.0)[:, None]
     travel, v0, v1 = (np.asarray(x, float)[None] for x in (travel, v0, v1))
-    r0 = float(ramp)
-    r1 = r0 if ramp_end is None else float(ramp_end)
-    # the area under the speed: r0 (v0 + vp) / 2 + vp (1 - r0 - r1) + r1 (vp + v1) / 2 = travel
-    vp = (travel - 0.5 * (r0 * v0 + r1 * v1)) / (1.0 - 0.5 * (r0 + r1))
+    r = float(ramp)
+    vp = (travel - 0.5 * r * (v0 + v1)) / (1.0 - r)
 
     def area(x):                      # integral of the raised cosine (1 - cos(pi x)) / 2 from 0 to x
         return 0.5 * x - np.sin(np.pi * x) / (2.0 * np.pi)
 
-    head = v0 * u + (vp - v0) * r0 * area(np.minimum(u, r0) / r0)
-    mid = 0.5 * r0 * (v0 + vp) + vp * (u - r0)
-    x = np.clip((u - (1.0 - r1)) / r1, 0.0, 1.0)
-    tail = 0.5 * r0 * (v0 + vp) + vp * (1.0 - r0 - r1) + vp * r1 * x + (v1 - vp) * r1 * area(x)
-    return np.where(u < r0, head, np.where(u <= 1.0 - r1, mid, tail))
+    head = v0 * u + (vp - v0) * r * area(np.minimum(u, r) / r)
+    mid = 0.5 * r * (v0 + vp) + vp * (u - r)
+    x = np.clip((u - (1.0 - r)) / r, 0.0, 1.0)
+    tail = 0.5 * r * (v0 + vp) + vp * (1.0 - 2.0 * r) + vp * r * x + (v1 - vp) * r * area(x)
+    return np.where(u < r, head, np.where(u <= 1.0 - r, mid, tail))
 
 
 #: the swing's shapes by name: "torque" (minimum jerk, a smooth bump: the default), "speed" (smooth trapezoids)

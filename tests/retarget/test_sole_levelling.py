@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from retarget.leg_chains import LegChains, tilt
+from retarget.leg_chains import LegChains, roll
 from retarget.stabilizer import LEVEL_FADE, Settings, Stabilizer
 from rig.fk import world_rotations_translations
 from rig.rotation import quat_to_matrix
@@ -67,7 +67,7 @@ def test_a_lifted_sole_held_rolled_is_turned_back_level_and_a_grounded_one_is_le
     chains = LegChains(profile)
     plan = _lifted_left(profile)
     feet, low = chains.feet(plan)
-    assert low[0] - low[1] > 0.01 and abs(tilt(feet[0], feet[1])[1]) < 1e-9
+    assert low[0] - low[1] > 0.01 and abs(roll(feet[0], feet[1])) < 1e-9
     roll_l, roll_r = _index(profile, "l_ankle_roll"), _index(profile, "r_ankle_roll")
     sag = 0.03                                # the left ankle roll servo holds its sole 0.03 rad off its goal
     out = plan.copy()
@@ -77,7 +77,7 @@ def test_a_lifted_sole_held_rolled_is_turned_back_level_and_a_grounded_one_is_le
         stab.observe(present)
         out = stab(0.0, plan)
     seen, _ = chains.feet(present)
-    assert abs(tilt(seen[0], seen[1])[1]) < 0.002            # read back level again (it was 0.03 rad off)
+    assert abs(roll(seen[0], seen[1])) < 0.002            # read back level again (it was 0.03 rad off)
     assert out[roll_l] == pytest.approx(plan[roll_l] - sag, abs=0.002)
     assert out[roll_r] == plan[roll_r]                        # the standing foot untouched
     others = np.setdiff1d(np.arange(len(plan)), [roll_l])
