@@ -296,7 +296,7 @@ def run_job(robot: Profile, *, angles: np.ndarray | None = None, puppet: Profile
             meta = {"robot": robot.name, "sim": str(sim)}
             rec = stack.enter_context(McapRecorder(record, metadata=meta, **on_clock))
             rec.profile("robot", robot)
-        body = stack.enter_context(Hardware(target, **on_clock))
+        body = stack.enter_context(Hardware(target, rate_hz=hz, **on_clock))
         groups, found = [body], []
         source = AnglesSource(np.asarray(angles, float), hz) if angles is not None else None
         if puppet is not None:

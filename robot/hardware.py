@@ -24,26 +24,31 @@ from .profile import CAN_PROTOCOLS, BusSpec, Profile
 from .serial_group import Joint, SerialGroup
 
 
-def serial_group(spec: BusSpec, actuators, cals: dict, profile: Profile, clock) -> SerialGroup:
+def serial_group(spec: BusSpec, actuators, cals: dict, profile: Profile, clock,
+                 goal_period: float | None = None) -> SerialGroup:
     bus = open_bus(spec.port, spec.protocol, spec.baud)
     bus.supply_v = spec.supply_v        # named in a voltage alarm's message
     joints = [Joint(a.name, a.id, a.lower, a.upper, a.max_velocity, cals.get(a.name), a.model, a.gains)
               for a in actuators]
     try:
-        return SerialGroup(bus, joints, profile.safe_state, clock=clock, bus_watchdog=profile.safety.bus_watchdog)
+        return SerialGroup(bus, joints, profile.safe_state, clock=clock, bus_watchdog=profile.safety.bus_watchdog,
+                           goal_period=goal_period)
     except BaseException:
         bus.close()
         raise
 
 
-def can_group(spec: BusSpec, actuators, cals: dict, profile: Profile, clock) -> ActuatorGroup:
+def can_group(spec: BusSpec, actuators, cals: dict, profile: Profile, clock,
+              goal_period: float | None = None) -> ActuatorGroup:
     from .can_group import can_group as build   # python-can and canopen only for a profile with a CAN bus
 
     return build(spec, actuators, profile.safe_state, clock)
 
 
 def group_builder(protocol: str) -> Callable[..., ActuatorGroup] | None:
-    """The function that builds ``protocol``'s actuator group: (bus spec, actuators, calibrations, profile, clock)."""
+    """The function that builds ``protocol``'s actuator group: (bus spec, actuators, calibrations, profile, clock,
+    goal_period) (the loop's period where the profile smooths its goals, else None; a CAN drive's own
+    interpolation is its business)."""
     if protocol in PROTOCOLS:
         return serial_group
     if protocol in CAN_PROTOCOLS:
@@ -52,9 +57,11 @@ def group_builder(protocol: str) -> Callable[..., ActuatorGroup] | None:
 
 
 class Hardware(ActuatorGroup):
-    """Every actuator of a profile, in profile order, across its buses."""
+    """Every actuator of a profile, in profile order, across its buses. ``rate_hz``: the control loop's rate (the
+    profile's unless given), the period each goal is smoothed over where the profile says ``smooth_goals``."""
 
-    def __init__(self, profile: Profile, calibrated: bool = True, clock: Callable[[], float] = time.monotonic):
+    def __init__(self, profile: Profile, calibrated: bool = True, clock: Callable[[], float] = time.monotonic,
+                 rate_hz: float | None = None):
         self.profile = profile
         self.safe_state = profile.safe_state
         self.torque_on = False
@@ -63,6 +70,7 @@ class Hardware(ActuatorGroup):
         self.groups: list[tuple[ActuatorGroup, np.ndarray]] = []
         self.notes: list[str] = []       # the buses' advice about their ports (a slow USB latency timer)
         self.names = [a.name for a in profile.actuators]
+        period = 1.0 / float(rate_hz or profile.rate_hz) if profile.smooth_goals else None
         try:
             for bname, spec in profile.buses.items():
                 acts = [a for a in profile.actuators if a.bus == bname]
@@ -72,7 +80,7 @@ class Hardware(ActuatorGroup):
                 if build is None:
                     raise RobotError(f"bus {bname!r}: no actuator group speaks {spec.protocol!r} "
                                      f"(known: {', '.join([*PROTOCOLS, *CAN_PROTOCOLS])})", profile.path)
-                group = self._stack.enter_context(build(spec, acts, cals, profile, clock))
+                group = self._stack.enter_context(build(spec, acts, cals, profile, clock, period))
                 self.notes += group.notes
                 self.groups.append((group, np.array([self.names.index(a.name) for a in acts])))
         except BaseException:

@@ -33,7 +33,7 @@ from .serial_group import default_calibration
 from .twin import twin_buses
 
 MAX_CATCH_UP = 0.05     # s of physics one call may run on the wall clock; beyond it, time is dropped (and counted)
-OBSERVE_EVERY = 5       # physics steps between balance observations (5 ms)
+OBSERVE_EVERY = 5       # physics steps between balance observations (5 ms); the contacts are summed every step
 FALL_TILT = 1.0         # rad; a trunk tipped this far from upright has fallen
 FALL_HEIGHT = 0.5       # share of the standing trunk height below which it has fallen
 RELEASE = 0.5           # s over which the hand that held the robot while it powered up lets its weight go
@@ -67,6 +67,7 @@ class MujocoPlant:
         self.busy = 0.0         # s of CPU time spent stepping (the real-time factor is simulated time / busy)
         self.simulated = 0.0    # s of physics stepped
         self.observers = []     # called with (plant) every OBSERVE_EVERY steps while live
+        self.every_step = []    # called with (plant) after every step while live (keep them cheap)
         # Let go gently: the hand that held the robot while its servos powered up carries its weight, falling to
         # nothing over ``release`` s (and steadies the trunk's turning meanwhile), so the servos take the load up
         # as a person sets a robot down. Let go at once, every servo sags under the sudden load together and the
@@ -118,6 +119,8 @@ class MujocoPlant:
             d.ctrl[ctrl] = tau * np.sign(scale)
             step(m, d)
             self.steps += 1
+            for ob in self.every_step:
+                ob(self)
             if self.observers and self.steps % OBSERVE_EVERY == 0:
                 for ob in self.observers:
                     ob(self)
@@ -153,7 +156,16 @@ def _actuator_of(model, joint_id: int) -> int:
 
 class Balance:
     """Watches a standing or walking robot: feet contact forces, centre of pressure (CoP), its margin to the edge
-    of the support polygon (the convex hull of the sole contacts; positive inside), falls, and where the trunk went."""
+    of the support polygon (the convex hull of the sole contacts; positive inside), falls, and where the trunk went.
+
+    The CoP is judged over each observation window (OBSERVE_EVERY physics steps, 5 ms): the floor's forces are
+    summed at every 1 ms step, and a window's CoP is where their sum acts (sum of force x point over sum of force),
+    against the hull of every sole contact the window saw. Why not the CoP of one step in five: the position loops'
+    terms jump at every 10 ms control tick, and a landing sole's first corner takes its impact within a
+    millisecond, so a one-step sample lands on such a spike or misses it by the phase of the sampling grid (the
+    same walk's least margin read 9.2 mm on one phase of the 5 ms grid and 3.0 on another; benchmarks/RESULTS.md,
+    session 8), and a moment that lasts a millisecond does not tip a robot. A foot rolled onto its edge stays on
+    it for many windows and still reads as a margin near zero."""
 
     def __init__(self, plant: MujocoPlant, root: str, soles: list[str]):
         m = plant.model
@@ -173,7 +185,28 @@ class Balance:
         self.start_t = self.end_t = None
         self.end = None           # trunk position when every servo let go (the run ended): the verdict stops there
         self._f = np.zeros(6)
+        self._window_reset()
+        plant.every_step.append(self.gather)
         plant.observers.append(self)
+
+    def _window_reset(self) -> None:
+        self._moment = np.zeros(2)     # sum of normal force x contact point over the window (N·m)
+        self._force = 0.0              # sum of normal force (N)
+        self._steps = 0
+        self._points = []              # every sole contact point the window saw, (n, 2) per step
+
+    def gather(self, plant: MujocoPlant) -> None:
+        """One physics step's floor contacts into the window (every step, while judged)."""
+        if self.end is not None or plant.holding or self.fell:
+            return
+        pts, forces = self.contacts()
+        self._steps += 1
+        if forces.size:
+            total = float(forces.sum())
+            self._moment += forces @ pts
+            self._force += total
+            self._points.append(pts)
+            self.peak_force = max(self.peak_force, total)
 
     def trunk(self) -> tuple[np.ndarray, float]:
         """(position of the trunk, its tilt from upright in rad)."""
@@ -199,11 +232,14 @@ class Balance:
         if tilt > FALL_TILT or pos[2] < FALL_HEIGHT * self.height0 or self._touches_floor():
             self.fell, self.fell_at = True, plant.t
             return
-        cop, hull, total = self.centre_of_pressure()
-        self.peak_force = max(self.peak_force, total)
-        if total < 0.2 * self.weight:
+        moment, force, steps, points = self._moment, self._force, self._steps, self._points
+        self._window_reset()
+        if steps == 0:             # no step gathered (called out of the plant's turn): judge the present one
+            pts, forces = self.contacts()
+            moment, force, steps, points = forces @ pts, float(forces.sum()), 1, [pts]
+        if force < 0.2 * self.weight * steps:
             return                 # (nearly) in the air: no support to judge
-        margin = polygon_margin(cop, hull)
+        margin = polygon_margin(moment / force, np.vstack(points))
         self.margins.append(margin)
         self.min_margin = min(self.min_margin, margin)
 
@@ -217,8 +253,8 @@ class Balance:
                 return True
         return False
 
-    def centre_of_pressure(self) -> tuple[np.ndarray, np.ndarray, float]:
-        """(CoP on the floor (2,), the sole contact points (N, 2), total normal force N)."""
+    def contacts(self) -> tuple[np.ndarray, np.ndarray]:
+        """(the floor contact points pressed now (N, 2), their normal forces (N,), N)."""
         m, d = self.plant.model, self.plant.data
         pts, forces = [], []
         for i in range(d.ncon):
@@ -230,10 +266,8 @@ class Balance:
                 pts.append(c.pos[:2].copy())
                 forces.append(self._f[0])
         if not forces:
-            return np.full(2, np.nan), np.zeros((0, 2)), 0.0
-        pts, forces = np.array(pts), np.array(forces)
-        total = float(forces.sum())
-        return (forces[:, None] * pts).sum(axis=0) / total, pts, total
+            return np.zeros((0, 2)), np.zeros(0)
+        return np.array(pts), np.array(forces)
 
     def distance(self) -> float:
         """m the trunk moved over the floor since the watch began."""

@@ -156,6 +156,7 @@ class Profile:
     doc: tomlkit.TOMLDocument | None = None
     safety: SafetyPolicy = SafetyPolicy()
     walk: dict = field(default_factory=dict)      # the checked [walk] values given (see WALK_NUMBERS)
+    smooth_goals: bool = False                    # [robot] smooth_goals: goals sent with their speed (robot.goal_speed)
 
     def actuator(self, name: str) -> Actuator:
         for a in self.actuators:
@@ -245,6 +246,10 @@ def parse_profile(text: str, path: Path | None = None) -> Profile:
     kind = c.text_value(robot, "robot", "kind", "humanoid", KINDS)
     safe = c.text_value(robot, "robot", "safe_state", "torque_off", SAFE_STATES)
     rate = c.number(robot, "robot", "rate_hz", 100.0, lo=0.0, lo_open=True, hi=MAX_RATE_HZ)
+    smooth = robot.get("smooth_goals", False)
+    if not isinstance(smooth, bool):
+        c.fail(f"robot.smooth_goals must be true or false (each goal sent with the speed that reaches it in one "
+               f"loop period), got {smooth!r}", "robot", "smooth_goals")
 
     body = c.table(raw, "body")
     height = c.number(body, "body", "height", 0.0, lo=0.05, hi=5.0) if "height" in body else None
@@ -327,7 +332,8 @@ def parse_profile(text: str, path: Path | None = None) -> Profile:
                                   {k: v for k, v in a.items() if k not in _ACTUATOR_KEYS}, gains))
     safety = safety_policy(c.table(raw, "safety"), path, text)
     walk = _walk(c, raw)
-    return Profile(path, name, kind, safe, rate, skel, mass, buses, actuators, raw, text, doc, safety, walk=walk)
+    return Profile(path, name, kind, safe, rate, skel, mass, buses, actuators, raw, text, doc, safety, walk=walk,
+                   smooth_goals=smooth)
 
 
 def _check_serial_model(c: _Checker, model: str, bus: BusSpec, table: str) -> None:

@@ -20,6 +20,7 @@ from drivers.protocols import protocol
 
 from .actuator import SAFE_STATES, ActuatorGroup, ActuatorState
 from .errors import ActuatorFault, RobotError
+from .goal_speed import GoalSpeed
 from .limits import Limits
 from .profile import GAIN_REGISTERS
 
@@ -68,11 +69,14 @@ class SerialGroup(ActuatorGroup):
     ``clock`` times the slew limit (``time.monotonic`` by default; a test or a simulation hands its own).
     ``bus_watchdog`` (s, 0 = off) arms the servos' own watchdog while torque is on, where they have one (Dynamixel
     X: Bus_Watchdog): a process killed mid-run, or a cut cable, then stops the motors within that time.
+    ``goal_period`` (s, the control loop's period; None = off) sends each goal with the speed that reaches it in one
+    period, in the same sync write (:mod:`robot.goal_speed`), where the family has a speed register beside its goal;
+    elsewhere the goal goes alone, with a note.
     """
 
     def __init__(self, bus: Bus, joints: Sequence[Joint], safe_state: str = "torque_off", *,
                  max_step_time: float = 0.05, clock: Callable[[], float] = time.monotonic,
-                 bus_watchdog: float = 0.0):
+                 bus_watchdog: float = 0.0, goal_period: float | None = None):
         self.bus = bus
         behaviour = bus.family.behaviour
         # the servos' own watchdog register (None: the family has none, e.g. Feetech) and its unit, s a count
@@ -104,6 +108,14 @@ class SerialGroup(ActuatorGroup):
                              f"travel {lo[empty[0]]:.3f}..{hi[empty[0]]:.3f} rad; recalibrate or fix the profile")
         self.limits = Limits(self.names, lower, upper, [j.max_velocity for j in self.joints], clock=clock,
                              max_step_time=max_step_time)
+        self.goal_speed = None
+        self._now = 0.0       # the time of the goal being sent (write), on the limits' clock
+        if goal_period is not None:
+            try:
+                self.goal_speed = GoalSpeed(bus, [get_model(j.model or protocol(bus.protocol).default_model)
+                                                  for j in self.joints], self.limits.max_velocity, goal_period)
+            except ValueError as e:
+                self.notes.append(f"smooth_goals: {e}; each goal goes alone")
 
     # the slew reference, as the older MotorGroup named it
     @property
@@ -248,6 +260,8 @@ class SerialGroup(ActuatorGroup):
         self.apply_gains()
         present = _retried(self.read)        # a lost reply on a busy bus must not cost the enable
         self.bus.sync_write(self.ids, "Goal_Position", self.table.to_ticks(present))
+        if self.goal_speed is not None:
+            self.goal_speed.reset()
         self.bus.torque(self.ids, True)
         self.torque_on = True
         self.limits.sent(present, None)
@@ -271,6 +285,8 @@ class SerialGroup(ActuatorGroup):
         present = self.limits.last_goal.copy() if self.limits.last_goal is not None else np.zeros(len(self.ids))
         present[ks] = sub.to_radians(ticks)
         self.bus.sync_write(ids, "Goal_Position", sub.to_ticks(present[ks]))
+        if self.goal_speed is not None:
+            self.goal_speed.reset()
         self.bus.torque(ids, True)
         if self.bus_watchdog:
             self.bus.sync_write(ids, self._watchdog, max(1, round(self.bus_watchdog / self._watchdog_unit)))
@@ -419,10 +435,16 @@ class SerialGroup(ActuatorGroup):
             i = self.ids[self.names.index(name)]
             raise ActuatorFault(f"{name} (ID {i}) reports {what}: it drops torque until rebooted (power-cycle it, "
                                 "or the reboot instruction); nothing was sent", list(bad), "alarm")
-        return super().write(goal, clamp=clamp, now=now)
+        self._now = self.limits.clock() if now is None else now     # the goal's time, for its speed (send)
+        return super().write(goal, clamp=clamp, now=self._now)
 
     def send(self, goal: np.ndarray) -> None:
-        self.bus.sync_write(self.ids, "Goal_Position", self.table.to_ticks(goal))
+        ticks = self.table.to_ticks(goal)
+        last = self.limits.last_goal
+        if self.goal_speed is not None and last is not None:
+            self.bus.sync_write_bytes(self.ids, *self.goal_speed.block(ticks, goal, last, self._now))
+        else:
+            self.bus.sync_write(self.ids, "Goal_Position", ticks)
 
     def move_to(self, goal, rate_hz: float = 100.0, tolerance: float = 1e-3,
                 sleep: Callable[[float], None] = time.sleep) -> np.ndarray:

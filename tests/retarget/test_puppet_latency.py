@@ -92,8 +92,10 @@ def test_a_step_on_the_puppet_reaches_the_humanoid_within_one_cycle_plus_the_wir
     arm_sim.servo(PUPPET_ELBOW).move_by_hand(-0.6)
     period = 1.0 / robot.rate_hz
     # a puppet reading, then the humanoid's goals: the puppet's sync read (request and 6 replies), the humanoid's
-    # sync write of 20 goals (REFERENCE.md section 1), no return delay
-    wire_time = ((8 + 6) + 8 * 6 + (14 + 5 * 20)) * BYTE
+    # sync write of 20 goals (REFERENCE.md section 1; with [robot] smooth_goals each goal's 4 bytes go with its 4 of
+    # Profile_Velocity), no return delay
+    per_goal = 1 + (8 if robot.smooth_goals else 4)
+    wire_time = ((8 + 6) + 8 * 6 + (14 + per_goal * 20)) * BYTE
     moves, now = [], {"t": 0.0}
     pending = list(STEPS)
 

@@ -4,6 +4,7 @@ In the physics twin the shipped humanoid's soles stay off their edges with it an
 correction never puts a goal past an actuator's limit; bad [walk] values are refused with the file and line; a
 robot whose ankle servos report no torque walks without it, with a note; `drive --walk` says whether it ran."""
 import json
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -50,14 +51,18 @@ def _walk_in_twin(profile, angles, stabilized: bool):
 
 def test_the_stabilizer_keeps_the_stance_soles_off_their_edges_in_the_twin(profile):
     rw = RobotGait(profile).walk(speed=0.2, duration=10.0)     # slowed for torque to ~0.144 m/s, 14 steps
+    # goals stepped at each tick, as a profile without [robot] smooth_goals sends them: there, without the
+    # stabiliser, a stance sole rolls onto its outer edge. (The shipped profile smooths its goals, which alone keeps
+    # this walk 6.7 mm off the edges; with the stabiliser too, 15.9 mm, 5th percentile 26.5: RESULTS.md session 8)
+    stepped = replace(profile, smooth_goals=False)
     margins, runs = {}, {}
     for on in (False, True):
-        balance, run, stab = _walk_in_twin(profile, rw.angles, on)
+        balance, run, stab = _walk_in_twin(stepped, rw.angles, on)
         assert not balance.fell
         margins[on], runs[on] = np.array(balance.margins), run
     # without it a stance sole rolls onto its outer edge (the centre of pressure on a two-corner contact; measured
-    # 0.0 mm), with it the centre of pressure stays clear of every edge (measured 17.7 mm, 5th percentile 24.2 mm
-    # against 17.0; session 6, before the set-down fix: 12.3, 24.9 against 18.2)
+    # 0.0 mm), with it the centre of pressure stays clear of every edge (measured 13.1 mm, 5th percentile 24.0 mm
+    # against 18.3; the CoP over 5 ms windows, session 8; one step in five, session 7: 17.7, 24.2 against 17.0)
     assert margins[False].min() < 0.002
     assert margins[True].min() > 0.008
     assert np.percentile(margins[True], 5) > np.percentile(margins[False], 5) + 0.003

@@ -2,6 +2,7 @@
 each servo's firmware loop, on simulated time: a straight walk asked at 0.2 m/s (slowed by the walk for the servos'
 torque, with a note) takes its steps without falling; a turn in place and a start-stop walk do not fall and end
 standing. Kept short (a few steps each): the 20-step, 5-perturbation figures are benchmarks/walk_physics.py's."""
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -49,6 +50,20 @@ def test_a_walk_asked_at_0_2_m_s_is_slowed_for_torque_and_walks_its_steps_withou
     # stance sole rolls onto an edge for moments in each step)
     assert np.percentile(balance.margins, 25) > 0.005
     assert plant.data.xpos[1][2] > 0.8 * balance.height0        # still upright at the end
+
+
+def test_smoothed_goals_keep_a_walk_further_from_the_soles_edges(profile):
+    # the same walk with no stabiliser (this file's drive has none), its goals stepped at each 10 ms tick or sent
+    # with the speed that reaches them in one (the shipped [robot] smooth_goals): the D gain's kick at every tick
+    # rocks the stance sole toward its edge (measured: least margin 3.9 -> 10.6 mm, 5th percentile 17.1 -> 19.5)
+    rw = RobotGait(profile).walk(speed=0.2, duration=6.0)
+    margins = {}
+    for smooth in (False, True):
+        _, balance = _drive(replace(profile, smooth_goals=smooth), rw.angles)
+        assert not balance.fell
+        margins[smooth] = np.array(balance.margins)
+    assert margins[True].min() > margins[False].min() + 0.003
+    assert np.percentile(margins[True], 5) > np.percentile(margins[False], 5) + 0.001
 
 
 def test_a_turn_in_place_and_a_stop_do_not_fall(profile):
