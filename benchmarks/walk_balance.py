@@ -56,7 +56,8 @@ def trials(profile, angles, rw, stabilized: bool, n: int) -> dict:
     WIRE["bytes"] = 0
     plan = rw.result.plan
     span = (walk_physics.STAND + float(plan.lift[0]), walk_physics.STAND + float(plan.strike[-1]))
-    runs = [walk_physics.trial(profile, angles, seed=k, walking=span, stabilize=stabilized) for k in range(n)]
+    walked = rw.profile or profile        # the [walk.fast] settings where the walk switched to them
+    runs = [walk_physics.trial(walked, angles, seed=k, walking=span, stabilize=stabilized) for k in range(n)]
     ticks = [r["ticks"] for r in runs]
     stood = [r for r in runs if not r["fell"]]
     return {"falls": sum(r["fell"] for r in runs),

@@ -383,7 +383,9 @@ def _gains(c: _Checker, a: dict, table: str, b: dict, btable: str, proto: str, m
 
 
 def _walk(c: _Checker, raw: dict) -> dict:
-    """The [walk] table checked: known keys only, each a number in its range (or the generator's name)."""
+    """The [walk] table checked: known keys only, each a number in its range (or the generator's name); its
+    ``[walk.fast]`` table (the settings a walk switches to where, as set, the servos slow it: retarget.gait.robot)
+    takes the numbers and switches."""
     t = c.table(raw, "walk")
     out = {}
     for key, v in t.items():
@@ -391,20 +393,29 @@ def _walk(c: _Checker, raw: dict) -> dict:
             if not isinstance(v, dict):
                 c.fail(f"walk.determinants must be a table ([walk.determinants]), got {v!r}", "walk", key)
             out[key] = dict(v)
+        elif key == "fast":
+            if not isinstance(v, dict):
+                c.fail(f"walk.fast must be a table ([walk.fast]), got {v!r}", "walk", key)
+            out[key] = {k: _walk_value(c, v, "walk.fast", k) for k in v}
         elif key == "generator":
             out[key] = c.text_value(t, "walk", key, choices=WALK_GENERATORS)
-        elif key in WALK_SWITCHES:
-            if not isinstance(v, bool):
-                c.fail(f"walk.{key} must be true or false ({WALK_SWITCHES[key]}), got {v!r}", "walk", key)
-            out[key] = v
-        elif key in WALK_NUMBERS:
-            lo, hi, lo_open = WALK_NUMBERS[key]
-            out[key] = c.number(t, "walk", key, lo=lo, hi=hi, lo_open=lo_open)
         else:
-            c.fail(f"unknown [walk] key {key!r} (known: generator, {', '.join([*WALK_NUMBERS, *WALK_SWITCHES])}, "
-                   "determinants)",
-                   "walk", key)
+            out[key] = _walk_value(c, t, "walk", key, "generator, ", ", determinants, fast")
     return out
+
+
+def _walk_value(c: _Checker, t: dict, table: str, key: str, before: str = "", after: str = ""):
+    """One [walk] number or switch, checked (file:line)."""
+    v = t[key]
+    if key in WALK_SWITCHES:
+        if not isinstance(v, bool):
+            c.fail(f"{table}.{key} must be true or false ({WALK_SWITCHES[key]}), got {v!r}", table, key)
+        return v
+    if key in WALK_NUMBERS:
+        lo, hi, lo_open = WALK_NUMBERS[key]
+        return c.number(t, table, key, lo=lo, hi=hi, lo_open=lo_open)
+    c.fail(f"unknown [{table}] key {key!r} (known: {before}{', '.join([*WALK_NUMBERS, *WALK_SWITCHES])}{after})",
+           table, key)
 
 
 def load_profile(path: str | os.PathLike) -> Profile:

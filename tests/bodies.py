@@ -40,3 +40,10 @@ def human_feet_humanoid_text() -> str:
     text = "\n".join(line for line in text.splitlines() if not line.startswith("step_width =")) + "\n"
     assert "foot_length" not in text and "step_width" not in text and "foot_width = 0.04" in text
     return text
+
+
+def walk_as_set(profile):
+    """``profile`` without its ``[walk.fast]`` table: its walk as its own [walk] settings plan it, never switched."""
+    from dataclasses import replace
+
+    return replace(profile, walk={k: v for k, v in profile.walk.items() if k != "fast"})

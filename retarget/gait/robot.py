@@ -60,6 +60,11 @@ DEFAULTS = {"generator": "zmp", "human_cadence": 110.0, "step_scale": 0.25, "foo
             "double_support": 0.1, "foot_lift": None, "step_width": None, "preview": 1.6, "max_turn": 0.3,
             "stand_time": 1.0, "torque_share": 0.8,
             "shaped_swing": None}   # None: the zmp generator's default (zmp_walk.SHAPED_SWING)
+#: a walk the servos slow below this share of the speed asked is planned again with the profile's [walk.fast]
+#: settings (a few percent slower keeps the [walk] ones: on the shipped humanoid they hold the centre of pressure
+#: further inside the soles at every speed they walk, and [walk.fast] at 0.15 m/s, 183 steps/min, reached 5 mm of
+#: the edge: benchmarks/RESULTS.md, session 8)
+FAST_BELOW = 0.9
 #: a robot's feet do not roll and its spine does not counter-rotate; these replace the human defaults
 #: (ZMP walkers keep the pelvis at one height on bent knees: the compass gait's bobbing costs knee speed).
 #: Knee angles are anatomical: 43 deg is the H-Anim rest bend (18 deg) plus 25 deg of servo travel.
@@ -81,6 +86,7 @@ class RobotGait:
             raise RetargetError(f"profile {profile.name!r} is a {profile.kind}, not a humanoid: it cannot walk")
         raw = dict(profile.walk or profile.section("walk"))
         self.extra = raw.pop("determinants", {}) or {}
+        self.fast = dict(raw.pop("fast", {}) or {})    # [walk.fast]: see walk()
         for key in STABILIZER_KEYS:     # the drive's balance stabiliser's (retarget.stabilizer), not the gait's
             raw.pop(key, None)
         unknown = sorted(set(raw) - set(DEFAULTS))
@@ -173,14 +179,43 @@ class RobotGait:
         gen = self.cfg["generator"] if generator is None else generator
         if gen == "zmp":
             from .zmp_walk import zmp_robot_walk
-            return zmp_robot_walk(self, speed=speed, step_length=step_length, cadence=cadence, t_ds=t_ds,
-                                  duration=duration, rate=rate, path=path, turn=turn)
+            rw = zmp_robot_walk(self, speed=speed, step_length=step_length, cadence=cadence, t_ds=t_ds,
+                                duration=duration, rate=rate, path=path, turn=turn)
+            if self.fast and speed is not None and not turn and rw.result.timing.speed_mps < FAST_BELOW * speed:
+                return self._faster(rw, speed=speed, t_ds=t_ds, duration=duration, rate=rate, path=path)
+            return rw
         if gen != "froude":
             raise RetargetError(f"unknown walk generator {gen!r} (zmp, froude)")
         if turn:
             raise RetargetError("a turn in place needs the zmp walk generator")
         return self._froude_walk(speed=speed, step_length=step_length, cadence=cadence, t_ds=t_ds,
                                  duration=duration, rate=rate, path=path, balance=balance, determinants=determinants)
+
+    def _faster(self, rw: RobotWalk, *, speed, t_ds, duration, rate, path) -> RobotWalk:
+        """``rw``, slowed for the servos below FAST_BELOW of ``speed``, planned again with the profile's
+        ``[walk.fast]`` settings
+        (a deeper crouch, the swing shaped for the servos, the stabiliser's settings for them): the faster of the
+        two, the other's speed in a note. The walk carries the profile it was planned with (``RobotWalk.profile``):
+        the drive's stabiliser takes its settings from it."""
+        from dataclasses import replace
+
+        walk = {k: v for k, v in self.profile.walk.items() if k != "fast"}
+        fast = replace(self.profile, walk={**walk, **self.fast})
+        keys = ", ".join(f"{k} = {str(v).lower() if isinstance(v, bool) else v}" for k, v in self.fast.items())
+        was = rw.result.timing.speed_mps
+        try:
+            other = RobotGait(fast).walk(speed=speed, t_ds=t_ds, duration=duration, rate=rate, path=path)
+        except RetargetError as e:
+            rw.notes.append(f"[walk.fast] ({keys}) does not walk it either: {e}")
+            return rw
+        now = other.result.timing.speed_mps
+        if now <= was + 1e-9:
+            rw.notes.append(f"[walk.fast] ({keys}) walks it no faster ({now:.3f} m/s)")
+            return rw
+        other.notes.insert(0, f"as set, the servos slow this walk to {was:.3f} m/s: walking it with [walk.fast] "
+                              f"({keys}) instead")
+        other.profile = fast
+        return other
 
     def _froude_walk(self, *, speed, step_length, cadence, t_ds, duration, rate, path, balance,
                      determinants) -> RobotWalk:

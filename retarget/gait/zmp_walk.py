@@ -205,7 +205,7 @@ def zmp_robot_walk(gait, *, speed=None, step_length=None, cadence=None, t_ds=Non
             # the speed asked itself first (in longer steps it may need no slowing at all), then the bisection
             v = hi_v if k == 0 else 0.5 * (lo_v + hi_v)
             found = None
-            for share_f in (0.85, 0.72, 0.6):
+            for share_f in (0.72, 0.85, 0.6):
                 base = gait.timing(speed=v, t_ds=t_ds)
                 f = base.cadence_spm * share_f
                 cand = with_ds(replace(gait.timing(cadence=f, t_ds=t_ds), step_length_m=v * 60.0 / f, speed_mps=v))

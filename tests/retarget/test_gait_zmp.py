@@ -15,6 +15,7 @@ from retarget.gait.swing import lift_profile, smooth_trapezoid
 from retarget.gait.zmp_preview import preview_gains, track
 from robot.errors import RobotError
 from robot.profile import load_profile, parse_profile
+from tests.bodies import walk_as_set
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
 PROFILE = PROFILES / "sim_humanoid.toml"
@@ -22,7 +23,7 @@ PROFILE = PROFILES / "sim_humanoid.toml"
 
 @pytest.fixture(scope="module")
 def gait():
-    return RobotGait(load_profile(PROFILE))
+    return RobotGait(walk_as_set(load_profile(PROFILE)))     # the generator itself: never switched to [walk.fast]
 
 
 @pytest.fixture(scope="module")
@@ -123,6 +124,24 @@ def test_a_walk_too_fast_for_the_servos_is_slowed_and_says_so(gait):
     assert 0.8 < rw.balance["servo_load"][1] <= 1.0
 
 
+def test_a_walk_the_servos_slow_is_planned_again_with_the_fast_settings():
+    robot = load_profile(PROFILE)
+    assert robot.walk["fast"] == {"stance_knee_flexion": 1.1, "shaped_swing": True, "stabilizer_knee": 1.0}
+    rw = RobotGait(robot).walk(speed=0.2, duration=4.0)
+    # as set, the stance knee's torque slows it (to ~0.14-0.19 m/s); with [walk.fast] it keeps 0.2 m/s, and says so
+    assert rw.notes[0].startswith("as set, the servos slow this walk to ") and "[walk.fast]" in rw.notes[0]
+    assert rw.result.timing.speed_mps == pytest.approx(0.2, abs=1e-6)
+    assert rw.profile.walk["stance_knee_flexion"] == 1.1 and rw.profile.walk["stabilizer_knee"] == 1.0
+    assert "fast" not in rw.profile.walk and rw.profile.actuators == robot.actuators
+    fast = RobotGait(rw.profile)
+    assert fast.cfg["shaped_swing"] is True
+    _zmp_on_the_soles(fast, rw)
+    _within_limits(fast, rw)
+    # a walk its own settings carry is left alone
+    slow = RobotGait(robot).walk(speed=0.08, duration=3.0)
+    assert slow.profile is None and not any("[walk.fast]" in n for n in slow.notes)
+
+
 def test_a_walk_the_servos_cannot_make_is_refused(tmp_path):
     slow = tmp_path / "slow.toml"
     slow.write_text(PROFILE.read_text().replace("max_velocity = 3.6", "max_velocity = 0.05"))
@@ -162,7 +181,13 @@ def test_walk_fields_are_checked_with_their_line():
             parse_profile(broken, PROFILE)
         assert f":{line}" in str(e.value)
     with pytest.raises(RobotError, match="unknown \\[walk\\] key 'stride'"):
+        parse_profile(text.replace("\n[walk]\n", "\n[walk]\nstride = 0.1\n"), PROFILE)
+    # [walk.fast] (the profile's last table) takes the same keys, checked the same way
+    lines = len(text.splitlines())
+    with pytest.raises(RobotError, match=f":{lines + 1}: unknown \\[walk.fast\\] key 'stride'"):
         parse_profile(text + "stride = 0.1\n", PROFILE)
+    with pytest.raises(RobotError, match=f":{lines + 1}: walk.fast.foot_lift must be a number"):
+        parse_profile(text + 'foot_lift = "high"\n', PROFILE)
 
 
 # --- the parts ---------------------------------------------------------------------------------------------

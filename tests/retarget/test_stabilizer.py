@@ -21,6 +21,7 @@ from robot.hardware import Hardware
 from robot.physics_twin import physics_twin
 from robot.profile import load_profile, parse_profile
 from robot.twin import simulated_twin, twin_buses
+from tests.bodies import walk_as_set
 
 PROFILE = Path(__file__).resolve().parents[2] / "profiles" / "sim_humanoid.toml"
 
@@ -50,7 +51,9 @@ def _walk_in_twin(profile, angles, stabilized: bool):
 
 
 def test_the_stabilizer_keeps_the_stance_soles_off_their_edges_in_the_twin(profile):
-    rw = RobotGait(profile).walk(speed=0.2, duration=10.0)     # slowed for torque to ~0.144 m/s, 14 steps
+    # the walk as the profile's [walk] settings plan it (never switched to [walk.fast]): slowed for torque to
+    # ~0.144 m/s, 14 steps
+    rw = RobotGait(walk_as_set(profile)).walk(speed=0.2, duration=10.0)
     # goals stepped at each tick, as a profile without [robot] smooth_goals sends them: there, without the
     # stabiliser, a stance sole rolls onto its outer edge. (The shipped profile smooths its goals, which alone keeps
     # this walk 6.7 mm off the edges; with the stabiliser too, 15.9 mm, 5th percentile 26.5: RESULTS.md session 8)

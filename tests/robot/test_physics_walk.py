@@ -15,7 +15,8 @@ from robot.hardware import Hardware
 from robot.physics_twin import physics_twin
 from robot.profile import load_profile
 from robot.twin import simulated_twin
-from tests.bodies import human_feet_humanoid_text
+from retarget.stabilizer import stabilizer_for
+from tests.bodies import human_feet_humanoid_text, walk_as_set
 
 PROFILE = Path(__file__).resolve().parents[2] / "profiles" / "sim_humanoid.toml"
 
@@ -25,30 +26,32 @@ def profile():
     return load_profile(PROFILE)
 
 
-def _drive(profile, angles):
+def _drive(profile, angles, stabilize: bool = False):
+    """Drive ``angles`` on the profile's physics twin (lockstep); ``stabilize``: with its balance stabiliser."""
     clock = SimulatedClock()
     twin = simulated_twin(profile, clock=clock)
     plant, balance = physics_twin(profile, twin, clock=clock, start=angles[0])   # set down in its first pose
     hz = profile.rate_hz
     with Hardware(twin, clock=clock) as hw:
         drive(hw, AnglesSource(angles, hz), rate_hz=hz, duration=len(angles) / hz, policy=profile.safety,
-              clock=clock, sleep=clock.sleep)
+              clock=clock, sleep=clock.sleep, stabilize=stabilizer_for(hw, profile, hz) if stabilize else None)
     return plant, balance
 
 
-def test_a_walk_asked_at_0_2_m_s_is_slowed_for_torque_and_walks_its_steps_without_falling(profile):
-    rw = RobotGait(profile).walk(speed=0.2, duration=6.0)
-    assert any("torque" in n for n in rw.notes)                 # slowed before anything is sent, and says so
-    steps = rw.result.plan.steps
-    assert steps >= 6
-    plant, balance = _drive(profile, rw.angles)
+def test_a_walk_asked_at_0_2_m_s_walks_0_2_m_s_without_falling_and_clear_of_the_edges(profile):
+    # as set the stance knee's torque slows it; planned again with the profile's [walk.fast] it keeps 0.2 m/s
+    rw = RobotGait(profile).walk(speed=0.2, duration=8.0)
+    assert "[walk.fast]" in rw.notes[0] and rw.result.timing.speed_mps == pytest.approx(0.2, abs=1e-6)
+    assert rw.result.plan.steps >= 12
+    plant, balance = _drive(rw.profile, rw.angles, stabilize=True)     # as drive --walk runs it
     s = balance.summary()
     assert not s["fell"]
     planned = rw.result.curves["pelvis"][-1, [0, 2]] - rw.result.curves["pelvis"][0, [0, 2]]
-    assert s["distance_m"] > 0.5 * float(np.linalg.norm(planned))   # it went forward, not only rocked in place
-    # the centre of pressure well inside the feet for most of the walk (its minimum is not: see RESULTS.md, the
-    # stance sole rolls onto an edge for moments in each step)
-    assert np.percentile(balance.margins, 25) > 0.005
+    assert s["distance_m"] > 0.8 * float(np.linalg.norm(planned))   # it went forward, not only rocked in place
+    # the issue's goal: the centre of pressure at least 10 mm inside the support (measured 19.3 mm on this walk,
+    # 15 steps at 153 steps/min; 17.6 mm over 20 steps x 5 perturbed starts: benchmarks/walk_physics.py. A 6 s walk
+    # plans 180 steps/min, where these settings reach 9.3 mm: RESULTS.md session 8)
+    assert s["min_cop_margin_m"] >= 0.010
     assert plant.data.xpos[1][2] > 0.8 * balance.height0        # still upright at the end
 
 
@@ -56,7 +59,7 @@ def test_smoothed_goals_keep_a_walk_further_from_the_soles_edges(profile):
     # the same walk with no stabiliser (this file's drive has none), its goals stepped at each 10 ms tick or sent
     # with the speed that reaches them in one (the shipped [robot] smooth_goals): the D gain's kick at every tick
     # rocks the stance sole toward its edge (measured: least margin 3.9 -> 10.6 mm, 5th percentile 17.1 -> 19.5)
-    rw = RobotGait(profile).walk(speed=0.2, duration=6.0)
+    rw = RobotGait(walk_as_set(profile)).walk(speed=0.2, duration=6.0)     # slowed for torque, 0.144 m/s
     margins = {}
     for smooth in (False, True):
         _, balance = _drive(replace(profile, smooth_goals=smooth), rw.angles)
@@ -85,7 +88,7 @@ def test_the_stance_sole_stays_flat_when_the_hip_roll_sag_is_pre_compensated(tmp
 
     path = tmp_path / "human_feet.toml"
     path.write_text(human_feet_humanoid_text())
-    profile = load_profile(path)
+    profile = walk_as_set(load_profile(path))      # the walk as its [walk] settings plan it
 
     gait = RobotGait(profile)
     rw = gait.walk(speed=0.2, duration=7.0)        # slowed for torque to ~0.11 m/s, in 7 cm steps
@@ -103,7 +106,7 @@ def test_the_stance_sole_stays_flat_when_the_hip_roll_sag_is_pre_compensated(tmp
 
 def test_the_shipped_soles_keep_the_centre_of_pressure_off_their_edges(profile):
     # 0.12 x 0.07 m soles centred under the ankles (as OP3's): the same walk as above on the shipped humanoid
-    rw = RobotGait(profile).walk(speed=0.2, duration=7.0)
+    rw = RobotGait(walk_as_set(profile)).walk(speed=0.2, duration=7.0)
     plant, balance = _drive(profile, rw.angles)
     assert not balance.fell
     margins = np.array(balance.margins)
