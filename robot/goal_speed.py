@@ -9,14 +9,14 @@ torque ripple. In the physics twin that ripple carried the walking robot's centr
 its soles' edges for a millisecond after every tick, standing on one foot, on every walk (benchmarks/RESULTS.md,
 session 8).
 
-Sent with the speed that gets there in one period (Dynamixel Profile_Velocity, Feetech STS/SCS Goal_Velocity, AX
-and XL-320 Moving_Speed), the servo's own profile moves the desired position through the period at the walk's
+Sent with the speed that gets there in one period (Dynamixel X Profile_Velocity, Feetech STS/SCS Goal_Velocity,
+AX Moving_Speed), the servo's own profile moves the desired position through the period at the walk's
 speed instead: the position loop sees a ramp, not a step. Feetech's own SDK writes a goal this way (WritePosEx:
 position, time, speed in one packet). The speed is capped at the joint's slew limit, so the servo-side velocity
 limit holds as before, and is at least one count (0 means "no limit" to these servos).
 
-Costs the speed register's bytes on every goal write (4 per servo on Dynamixel X: the 20-servo humanoid's tick goes
-from 480 to 560 bytes). The profile switches it: ``[robot] smooth_goals = true``.
+Costs the speed register's bytes on every goal write (4 per servo on Dynamixel X: 80 more bytes a tick on the
+20-servo humanoid's bus). The profile switches it: ``[robot] smooth_goals = true``.
 """
 from __future__ import annotations
 

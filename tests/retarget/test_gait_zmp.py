@@ -290,16 +290,17 @@ def test_a_walk_needing_more_torque_than_the_servos_have_is_slowed_or_refused(tm
     weak.write_text(PROFILE.read_text().replace("xm430-w350", "xl430-w250"))
     with pytest.raises(RetargetError, match=r"needs \d\.\d\d.*actuator [lr]_knee.*stronger servos"):
         RobotGait(load_profile(weak)).walk(speed=0.1, duration=8.0)
+    # the walk as its [walk] settings plan it (the generator's torque handling; [walk.fast] is another test's)
+    as_set = RobotGait(walk_as_set(load_profile(PROFILE)))
     # a walk the weight does not bind but the rotors' inertia does: slowed further for a lower share
     share = tmp_path / "share.toml"
-    share.write_text(PROFILE.read_text() + "torque_share = 0.6\n")
-    low = RobotGait(load_profile(share)).walk(speed=0.2, duration=12.0)
+    share.write_text(PROFILE.read_text().replace("\n[walk]\n", "\n[walk]\ntorque_share = 0.6\n"))
+    low = RobotGait(walk_as_set(load_profile(share))).walk(speed=0.2, duration=12.0)
     assert any("torque" in n for n in low.notes)
     # (slower, not necessarily at a lower cadence: a slowed walk may take longer steps at a lower cadence)
-    assert low.result.timing.speed_mps < RobotGait(load_profile(PROFILE)).walk(speed=0.2, duration=12.0)\
-        .result.timing.speed_mps
+    assert low.result.timing.speed_mps < as_set.walk(speed=0.2, duration=12.0).result.timing.speed_mps
     # on the shipped XM430s a fast walk is slowed for torque, with a note, and what it asks stays in the share
-    rw = RobotGait(load_profile(PROFILE)).walk(speed=0.3, duration=8.0)
+    rw = as_set.walk(speed=0.3, duration=8.0)
     assert any("torque" in n and "lowered" in n for n in rw.notes)
     assert rw.balance["servo_load"][1] <= 1.0
 

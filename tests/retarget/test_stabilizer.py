@@ -54,9 +54,9 @@ def test_the_stabilizer_keeps_the_stance_soles_off_their_edges_in_the_twin(profi
     # the walk as the profile's [walk] settings plan it (never switched to [walk.fast]): slowed for torque to
     # ~0.144 m/s, 14 steps
     rw = RobotGait(walk_as_set(profile)).walk(speed=0.2, duration=10.0)
-    # goals stepped at each tick, as a profile without [robot] smooth_goals sends them: there, without the
-    # stabiliser, a stance sole rolls onto its outer edge. (The shipped profile smooths its goals, which alone keeps
-    # this walk 6.7 mm off the edges; with the stabiliser too, 15.9 mm, 5th percentile 26.5: RESULTS.md session 8)
+    # goals stepped at each tick (the shipped profile's smooth_goals = false): there, without the stabiliser, a
+    # stance sole rolls onto its outer edge. (Smoothed goals alone keep this walk 6.7 mm off the edges; with the
+    # stabiliser too, 15.9 mm, 5th percentile 26.5: RESULTS.md session 8)
     stepped = replace(profile, smooth_goals=False)
     margins, runs = {}, {}
     for on in (False, True):

@@ -92,6 +92,20 @@ def test_a_feetech_goal_goes_with_its_speed_and_no_goal_time():
         assert s1.get("Goal_Time") == 0 and s2.get("Goal_Time") == 0
 
 
+@pytest.mark.parametrize("protocol, model", [("dynamixel1", "ax-12a")])
+def test_an_ax_goal_goes_with_its_moving_speed(protocol, model):
+    url, simbus, clock = _bus(f"goal-speed-{model}", protocol, model)
+    m = get_model(model)
+    tpr = 1 / m.units["position"]                # ticks per rad (300 deg over 1024 ticks)
+    with SerialGroup(open_bus(url, protocol), _joints(model), clock=clock, goal_period=0.01) as g:
+        g.enable()
+        clock.t += 0.01
+        g.write([0.02, 0.0])
+        s1 = simbus.servo(1)
+        assert s1.get("Goal_Position") == round(m.center + 0.02 * tpr)
+        assert s1.get("Moving_Speed") == math.ceil(2.0 * HEADROOM / m.units["velocity"])
+
+
 def _ripple(smooth: bool) -> float:
     """The typical (median) swing of a servo's motor torque inside one 10 ms period while it follows a 1 rad/s ramp
     of goals sent at 100 Hz, through the SDK, with the shipped humanoid's gains (P 1600, D 4000), in MuJoCo."""
@@ -130,13 +144,20 @@ def test_smoothed_goals_take_the_tick_by_tick_kick_out_of_the_motor_torque(monke
     assert smoothed < 0.1 * stepped              # 0.04 measured
 
 
-def test_the_shipped_humanoid_smooths_its_goals_and_a_bad_value_names_its_line():
-    robot = load_profile(PROFILES / "sim_humanoid.toml")
-    assert robot.smooth_goals
+def test_a_profile_that_smooths_its_goals_gets_them_at_its_loop_rate_and_a_bad_value_names_its_line(tmp_path):
     from robot.twin import simulated_twin
+
+    shipped = load_profile(PROFILES / "sim_humanoid.toml")
+    assert not shipped.smooth_goals             # off there until the wall-clock twin agrees (see its comment)
+    with Hardware(simulated_twin(shipped)) as hw:
+        assert all(g.goal_speed is None for g, _ in hw.groups)
+    text = (PROFILES / "sim_humanoid.toml").read_text()
+    path = tmp_path / "smooth.toml"
+    path.write_text(text.replace("smooth_goals = false", "smooth_goals = true"))
+    robot = load_profile(path)
+    assert robot.smooth_goals
     with Hardware(simulated_twin(robot), rate_hz=50) as hw:
         groups = [g for g, _ in hw.groups]
         assert all(g.goal_speed is not None and g.goal_speed.period == pytest.approx(0.02) for g in groups)
-    text = (PROFILES / "sim_humanoid.toml").read_text().replace("smooth_goals = true", 'smooth_goals = "yes"')
     with pytest.raises(RobotError, match=r"sim_humanoid.toml:\d+: robot.smooth_goals must be true or false"):
-        parse_profile(text, PROFILES / "sim_humanoid.toml")
+        parse_profile(text.replace("smooth_goals = false", 'smooth_goals = "yes"'), PROFILES / "sim_humanoid.toml")

@@ -48,9 +48,8 @@ def test_a_walk_asked_at_0_2_m_s_walks_0_2_m_s_without_falling_and_clear_of_the_
     assert not s["fell"]
     planned = rw.result.curves["pelvis"][-1, [0, 2]] - rw.result.curves["pelvis"][0, [0, 2]]
     assert s["distance_m"] > 0.8 * float(np.linalg.norm(planned))   # it went forward, not only rocked in place
-    # the goal: the centre of pressure at least 10 mm inside the support (measured 19.3 mm on this walk,
-    # 15 steps at 153 steps/min; 17.6 mm over 20 steps x 5 perturbed starts: benchmarks/walk_physics.py. A 6 s walk
-    # plans 180 steps/min, where these settings reach 9.3 mm: RESULTS.md session 8)
+    # the goal: the centre of pressure at least 10 mm inside the support (measured 12.3 mm on this walk,
+    # 15 steps at 153 steps/min; 11.9 mm over 20 steps x 5 perturbed starts: benchmarks/walk_physics.py)
     assert s["min_cop_margin_m"] >= 0.010
     assert plant.data.xpos[1][2] > 0.8 * balance.height0        # still upright at the end
 

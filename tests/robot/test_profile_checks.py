@@ -18,6 +18,7 @@ def edit(text, table, key, value):
     """``text`` with ``key = value`` in ``[table]`` (replaced, or added after the header)."""
     head = re.search(r"^\[" + re.escape(table) + r"\]\n", text, re.MULTILINE)
     body_end = text.find("\n[", head.end())
+    body_end = len(text) if body_end < 0 else body_end      # the last table runs to the end
     body = text[head.end():body_end]
     if re.search(rf"^{key} = .*$", body, re.MULTILINE):
         body = re.sub(rf"^{key} = .*$", lambda m: f"{key} = {value}", body, count=1, flags=re.MULTILINE)
@@ -87,9 +88,11 @@ toml_values = st.one_of(st.integers(-2**65, 2**65), st.floats(), st.text(max_siz
 
 
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.sampled_from(["robot", "body", "buses.body", "actuators.l_knee", "actuators.r_hip_yaw", "safety"]),
+@given(st.sampled_from(["robot", "body", "buses.body", "actuators.l_knee", "actuators.r_hip_yaw", "safety", "walk",
+                        "walk.fast"]),
        st.sampled_from(["rate_hz", "kind", "safe_state", "loa", "height", "mass", "port", "protocol", "baud", "id",
-                        "joint", "axis", "lower", "upper", "max_velocity", "bus", "input_timeout", "on_fault"]),
+                        "joint", "axis", "lower", "upper", "max_velocity", "bus", "input_timeout", "on_fault",
+                        "smooth_goals", "shaped_swing", "stance_knee_flexion", "stabilizer_knee"]),
        toml_values)
 def test_any_value_in_any_field_loads_or_gives_a_robot_error(table, key, value):
     import tomlkit
