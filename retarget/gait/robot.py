@@ -193,10 +193,9 @@ class RobotGait:
 
     def _faster(self, rw: RobotWalk, *, speed, t_ds, duration, rate, path) -> RobotWalk:
         """``rw``, slowed for the servos below FAST_BELOW of ``speed``, planned again with the profile's
-        ``[walk.fast]`` settings
-        (a deeper crouch, the swing shaped for the servos, the stabiliser's settings for them): the faster of the
-        two, the other's speed in a note. The walk carries the profile it was planned with (``RobotWalk.profile``):
-        the drive's stabiliser takes its settings from it."""
+        ``[walk.fast]`` settings (the shipped humanoid's: a deeper crouch, the swing shaped for the servos, the
+        stabiliser's knee share): the faster of the two, the other's speed in a note. The walk carries the profile
+        it was planned with (``RobotWalk.profile``): the drive's stabiliser takes its settings from it."""
         from dataclasses import replace
 
         walk = {k: v for k, v in self.profile.walk.items() if k != "fast"}
