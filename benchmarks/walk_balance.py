@@ -51,13 +51,12 @@ def _count_wire():
     protocol_sim.Serial.write, protocol_sim.Serial.read_within = counted_write, counted_read
 
 
-def trials(profile, angles, rw, stabilized: bool, n: int) -> dict:
+def trials(angles, rw, stabilized: bool, n: int) -> dict:
     """walk_physics.trial's 5 perturbed starts, with the stabiliser (its default, as drive --walk) or without."""
     WIRE["bytes"] = 0
     plan = rw.result.plan
     span = (walk_physics.STAND + float(plan.lift[0]), walk_physics.STAND + float(plan.strike[-1]))
-    walked = rw.profile or profile        # the [walk.fast] settings where the walk switched to them
-    runs = [walk_physics.trial(walked, angles, seed=k, walking=span, stabilize=stabilized) for k in range(n)]
+    runs = [walk_physics.trial(rw.profile, angles, seed=k, walking=span, stabilize=stabilized) for k in range(n)]
     ticks = [r["ticks"] for r in runs]
     stood = [r for r in runs if not r["fell"]]
     return {"falls": sum(r["fell"] for r in runs),
@@ -82,8 +81,8 @@ def main() -> None:
         angles, rw = walk_physics.walk_angles(profile, v)
         row = {"speed": v, "speed_planned_mps": round(rw.result.timing.speed_mps, 4),
                "steps": int(rw.result.plan.steps),
-               "baseline_without": trials(profile, angles, rw, False, args.trials),
-               "stabilized": trials(profile, angles, rw, True, args.trials)}
+               "baseline_without": trials(angles, rw, False, args.trials),
+               "stabilized": trials(angles, rw, True, args.trials)}
         for key in ("baseline_without", "stabilized"):
             row[key]["wire_limited_rate_hz"] = round(baud / 10 / row[key]["wire_bytes_per_tick"], 1)
         rows.append(row)

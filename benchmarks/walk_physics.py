@@ -202,8 +202,7 @@ def ladder_for(profile, speeds, p_gain, stabilize: bool = True) -> dict:
         planned.add(sent)
         plan = rw.result.plan
         span = (STAND + float(plan.lift[0]), STAND + float(plan.strike[-1]))
-        walked = rw.profile or profile     # the [walk.fast] settings where the walk switched to them
-        runs = [trial(walked, angles, seed=k, p_gain=p_gain, walking=span, stabilize=stabilize)
+        runs = [trial(rw.profile, angles, seed=k, p_gain=p_gain, walking=span, stabilize=stabilize)
                 for k in range(TRIALS)]
         falls = sum(r["fell"] for r in runs)
         stood = [r for r in runs if not r["fell"]]
@@ -239,7 +238,7 @@ def torque_against_twin(profile, speed: float) -> dict:
     from retarget.gait.servo_torque import drive_figures, servo_torque
 
     angles, rw = walk_angles(profile, speed)
-    profile = rw.profile or profile
+    profile = rw.profile              # the [walk.fast] settings where the walk switched to them
     gait = RobotGait(profile)
     hz = profile.rate_hz
     zp = gait.zmp.plan(rw.result.timing, (len(rw.angles) - 1) / hz, hz, **zmp_walk.plan_options(gait))

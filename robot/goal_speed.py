@@ -29,6 +29,13 @@ FILL = ("Goal_Time",)     # a register between the goal and its speed that is wr
 HEADROOM = 1.05           # the speed sent is this much above the period's: the move ends just inside the period
 
 
+def speed_counts(max_velocity, unit, size: int) -> np.ndarray:
+    """(N,) speed-register counts of ``max_velocity`` (rad/s) at ``unit`` rad/s a count, rounded down, at least 1
+    (0 means "no limit" to these servos) and within a register of ``size`` bytes, signed or sign-magnitude."""
+    top = (1 << (8 * min(size, 2) - 1)) - 1
+    return np.clip(np.floor(np.asarray(max_velocity, float) / np.asarray(unit, float)), 1, top).astype(np.int64)
+
+
 class GoalSpeed:
     """The goal-and-speed block of a group of servos on one bus: :meth:`block` gives the address and the (N, span)
     bytes of one sync write. Raises ValueError where the family has no speed register next to its goal, or a
@@ -67,8 +74,7 @@ class GoalSpeed:
         self.parts = [(n, table[n].addr - start, table[n].size) for _, n in parts]
         self.unit = np.asarray(units, float)                  # rad/s per count
         self.period = float(period)
-        top = (1 << (8 * min(table[speed].size, 2) - 1)) - 1  # fits a signed or sign-magnitude field
-        self.cap = np.clip(np.floor(np.asarray(max_velocity, float) / self.unit), 1, top).astype(np.int64)
+        self.cap = speed_counts(max_velocity, self.unit, table[speed].size)
         self._desired = self._target = self._speed = None     # where the servos' profiles are heading (rad, rad/s)
         self._t = 0.0
 
@@ -106,8 +112,8 @@ class GoalSpeed:
         order = self.bus.family.byteorder
         for name, off, size in self.parts:
             if name in values:
-                out[:, off:off + size] = encode(values[name], size, self.bus._signed(name), order, name)
+                out[:, off:off + size] = encode(values[name], size, self.bus.family.signed.get(name), order, name)
         return self.addr, out
 
 
-__all__ = ["GoalSpeed", "HEADROOM"]
+__all__ = ["GoalSpeed", "HEADROOM", "speed_counts"]

@@ -234,11 +234,8 @@ class Balance:
             return
         moment, force, steps, points = self._moment, self._force, self._steps, self._points
         self._window_reset()
-        if steps == 0:             # no step gathered (called out of the plant's turn): judge the present one
-            pts, forces = self.contacts()
-            moment, force, steps, points = forces @ pts, float(forces.sum()), 1, [pts]
-        if force < 0.2 * self.weight * steps:
-            return                 # (nearly) in the air: no support to judge
+        if steps == 0 or force < 0.2 * self.weight * steps:
+            return                 # nothing gathered, or (nearly) in the air: no support to judge
         margin = polygon_margin(moment / force, np.vstack(points))
         self.margins.append(margin)
         self.min_margin = min(self.min_margin, margin)

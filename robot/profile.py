@@ -226,6 +226,13 @@ class _Checker:
             self.fail(f"{table}.{key} must be one of {', '.join(choices)}, got {v!r}", table, key)
         return v
 
+    def switch(self, t: dict, table: str, key: str, default, what: str) -> bool:
+        """A true/false key (``what`` it turns on, for the message); ``default`` where it is not given."""
+        v = t.get(key, default)
+        if not isinstance(v, bool):
+            self.fail(f"{table}.{key} must be true or false ({what}), got {v!r}", table, key)
+        return v
+
     def table(self, raw: dict, name: str) -> dict:
         t = raw.get(name, {})
         if not isinstance(t, dict):
@@ -246,10 +253,8 @@ def parse_profile(text: str, path: Path | None = None) -> Profile:
     kind = c.text_value(robot, "robot", "kind", "humanoid", KINDS)
     safe = c.text_value(robot, "robot", "safe_state", "torque_off", SAFE_STATES)
     rate = c.number(robot, "robot", "rate_hz", 100.0, lo=0.0, lo_open=True, hi=MAX_RATE_HZ)
-    smooth = robot.get("smooth_goals", False)
-    if not isinstance(smooth, bool):
-        c.fail(f"robot.smooth_goals must be true or false (each goal sent with the speed that reaches it in one "
-               f"loop period), got {smooth!r}", "robot", "smooth_goals")
+    smooth = c.switch(robot, "robot", "smooth_goals", False,
+                      "each goal sent with the speed that reaches it in one loop period")
 
     body = c.table(raw, "body")
     height = c.number(body, "body", "height", 0.0, lo=0.05, hi=5.0) if "height" in body else None
@@ -406,11 +411,8 @@ def _walk(c: _Checker, raw: dict) -> dict:
 
 def _walk_value(c: _Checker, t: dict, table: str, key: str, before: str = "", after: str = ""):
     """One [walk] number or switch, checked (file:line)."""
-    v = t[key]
     if key in WALK_SWITCHES:
-        if not isinstance(v, bool):
-            c.fail(f"{table}.{key} must be true or false ({WALK_SWITCHES[key]}), got {v!r}", table, key)
-        return v
+        return c.switch(t, table, key, None, WALK_SWITCHES[key])
     if key in WALK_NUMBERS:
         lo, hi, lo_open = WALK_NUMBERS[key]
         return c.number(t, table, key, lo=lo, hi=hi, lo_open=lo_open)

@@ -20,7 +20,7 @@ from drivers.protocols import protocol
 
 from .actuator import SAFE_STATES, ActuatorGroup, ActuatorState
 from .errors import ActuatorFault, RobotError
-from .goal_speed import GoalSpeed
+from .goal_speed import GoalSpeed, speed_counts
 from .limits import Limits
 from .profile import GAIN_REGISTERS
 
@@ -354,9 +354,7 @@ class SerialGroup(ActuatorGroup):
         vel_reg = behaviour.profile_velocity_reg if behaviour.profile_velocity_reg in table else None
         if vel_reg and all("velocity" in m.units for m in models):
             units = np.array([m.units["velocity"] for m in models])
-            counts = np.maximum(1, np.floor(self.limits.max_velocity / units)).astype(np.int64)
-            top = (1 << (8 * min(table[vel_reg].size, 2) - 1)) - 1   # fits a signed or sign-magnitude field
-            self.bus.sync_write(self.ids, vel_reg, np.minimum(counts, top))
+            self.bus.sync_write(self.ids, vel_reg, speed_counts(self.limits.max_velocity, units, table[vel_reg].size))
             done.append(vel_reg)
         lo_reg, hi_reg = behaviour.limit_regs
         if lo_reg in table and hi_reg in table:

@@ -41,9 +41,3 @@ def human_feet_humanoid_text() -> str:
     assert "foot_length" not in text and "step_width" not in text and "foot_width = 0.04" in text
     return text
 
-
-def walk_as_set(profile):
-    """``profile`` without its ``[walk.fast]`` table: its walk as its own [walk] settings plan it, never switched."""
-    from dataclasses import replace
-
-    return replace(profile, walk={k: v for k, v in profile.walk.items() if k != "fast"})

@@ -126,8 +126,8 @@ def drive_cmd(profile: Optional[Path] = typer.Argument(None, help="Robot profile
             say(f"planned the walk in {time.perf_counter() - began:.1f} s")
         for note in rw.notes:
             say(f"note: {note}")
-        # planned with [walk.fast] where the profile's own settings were slowed: its stabiliser settings then
-        summary = drive_profile(rw.profile or robot, angles=rw.angles, walk=True, **kw)
+        # with the settings it was planned with ([walk.fast] where the profile's own were slowed), for its stabiliser
+        summary = drive_profile(rw.profile, angles=rw.angles, walk=True, **kw)
     elif replay is not None:
         summary = drive_profile(robot, angles=replay_angles(replay, robot, hz), **kw)
     elif clip is not None:

@@ -35,6 +35,7 @@ enough, or that would drive a servo past its limits, is refused with a RetargetE
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from functools import cached_property
 
 import numpy as np
@@ -75,6 +76,11 @@ ROBOT_DETERMINANTS = dict(flat_foot=True, compass_gait=False, pelvic_rotation=ma
                           apex_at=0.5, arm_swing=math.radians(8.0), elbow_flexion=math.radians(20.0), elbow_swing=0.0,
                           lateral_hold=0.6, lead_fraction=0.5, velocity_ramp=0.4, zmp_lateral=1.0,
                           pelvis_pitch=0.0)
+
+
+def walk_as_set(profile: Profile) -> Profile:
+    """``profile`` without its ``[walk.fast]`` table: its walk as its own [walk] settings plan it, never switched."""
+    return replace(profile, walk={k: v for k, v in profile.walk.items() if k != "fast"})
 
 
 class RobotGait:
@@ -196,10 +202,8 @@ class RobotGait:
         ``[walk.fast]`` settings (the shipped humanoid's: a deeper crouch, the swing shaped for the servos, the
         stabiliser's knee share): the faster of the two, the other's speed in a note. The walk carries the profile
         it was planned with (``RobotWalk.profile``): the drive's stabiliser takes its settings from it."""
-        from dataclasses import replace
-
-        walk = {k: v for k, v in self.profile.walk.items() if k != "fast"}
-        fast = replace(self.profile, walk={**walk, **self.fast})
+        plain = walk_as_set(self.profile)
+        fast = replace(plain, walk={**plain.walk, **self.fast})
         keys = ", ".join(f"{k} = {str(v).lower() if isinstance(v, bool) else v}" for k, v in self.fast.items())
         was = rw.result.timing.speed_mps
         try:
@@ -213,7 +217,6 @@ class RobotGait:
             return rw
         other.notes.insert(0, f"as set, the servos slow this walk to {was:.3f} m/s: walking it with [walk.fast] "
                               f"({keys}) instead")
-        other.profile = fast
         return other
 
     def _froude_walk(self, *, speed, step_length, cadence, t_ds, duration, rate, path, balance,
@@ -258,7 +261,7 @@ class RobotGait:
         if worst_v[1] > 1.0:
             raise RetargetError(f"profile {self.profile.name!r}: this walk turns actuator {worst_v[0]} at "
                                 f"{worst_v[1]:.2f} x its max_velocity; ask for a lower cadence")
-        return RobotWalk(res, ang, b["min_margin"], worst_p, worst_v, b, notes)
+        return RobotWalk(res, ang, b["min_margin"], worst_p, worst_v, b, notes, self.profile)
 
     def _search(self, tm, det0, duration, rate, path, balance):
         """The lateral pelvic displacement (the cart-table ZMP reference's reach over each stance foot) with the best

@@ -20,8 +20,8 @@ class RobotWalk:
     worst_velocity: tuple           # (actuator, peak |rate| / max_velocity)
     balance: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)  # what the generator changed to stay within limits
-    profile: object = None          # the profile it was planned with where not the one asked ([walk.fast]); the
-                                    # drive's stabiliser takes its settings from it
+    profile: object = None          # the profile it was planned with (the [walk.fast] settings where the walk
+                                    # switched to them): drive it with this, its stabiliser takes its settings
 
     @property
     def clip(self):

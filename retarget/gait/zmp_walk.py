@@ -282,7 +282,7 @@ def zmp_robot_walk(gait, *, speed=None, step_length=None, cadence=None, t_ds=Non
                # asks / (walk.torque_share x what the servo gives at that speed), whichever is higher
                "servo_load": (worst, ratio)}
     return RobotWalk(result, zp.angles, min(planned, body), (names[kp], float(inside[kp])),
-                     (names[kv], float(peak[kv] / vmax[kv])), balance, notes)
+                     (names[kv], float(peak[kv] / vmax[kv])), balance, notes, profile)
 
 
 def _curves(zp: ZmpPlan, walker: ZmpWalker) -> dict:

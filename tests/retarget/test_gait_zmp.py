@@ -10,12 +10,11 @@ import pytest
 from retarget.errors import RetargetError
 from retarget.gait import Path as GaitPath
 from retarget.gait.checks import foot_slip, swing_clearance, walk_summary
-from retarget.gait.robot import RobotGait
+from retarget.gait.robot import RobotGait, walk_as_set
 from retarget.gait.swing import lift_profile, smooth_trapezoid
 from retarget.gait.zmp_preview import preview_gains, track
 from robot.errors import RobotError
 from robot.profile import load_profile, parse_profile
-from tests.bodies import walk_as_set
 
 PROFILES = Path(__file__).resolve().parents[2] / "profiles"
 PROFILE = PROFILES / "sim_humanoid.toml"
@@ -139,7 +138,7 @@ def test_a_walk_the_servos_slow_is_planned_again_with_the_fast_settings():
     _within_limits(fast, rw)
     # a walk its own settings carry is left alone
     slow = RobotGait(robot).walk(speed=0.08, duration=3.0)
-    assert slow.profile is None and not any("[walk.fast]" in n for n in slow.notes)
+    assert slow.profile is robot and not any("[walk.fast]" in n for n in slow.notes)
 
 
 def test_a_walk_the_servos_cannot_make_is_refused(tmp_path):

@@ -13,7 +13,7 @@ import pytest
 from marionette.cli import main
 from retarget.drive import AnglesSource, drive
 from retarget.errors import RetargetError
-from retarget.gait.robot import RobotGait
+from retarget.gait.robot import RobotGait, walk_as_set
 from retarget.loop import SimulatedClock
 from retarget.stabilizer import Settings, Stabilizer, roll_pairs, stabilizer_for
 from robot.errors import RobotError
@@ -21,7 +21,6 @@ from robot.hardware import Hardware
 from robot.physics_twin import physics_twin
 from robot.profile import load_profile, parse_profile
 from robot.twin import simulated_twin, twin_buses
-from tests.bodies import walk_as_set
 
 PROFILE = Path(__file__).resolve().parents[2] / "profiles" / "sim_humanoid.toml"
 

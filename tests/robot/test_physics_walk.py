@@ -9,14 +9,14 @@ import numpy as np
 import pytest
 
 from retarget.drive import AnglesSource, drive
-from retarget.gait.robot import RobotGait
+from retarget.gait.robot import RobotGait, walk_as_set
 from retarget.loop import SimulatedClock
 from robot.hardware import Hardware
 from robot.physics_twin import physics_twin
 from robot.profile import load_profile
 from robot.twin import simulated_twin
 from retarget.stabilizer import stabilizer_for
-from tests.bodies import human_feet_humanoid_text, walk_as_set
+from tests.bodies import human_feet_humanoid_text
 
 PROFILE = Path(__file__).resolve().parents[2] / "profiles" / "sim_humanoid.toml"
 
